@@ -32,8 +32,12 @@ The goals of issue 5 are evaluated from the same measurements:
 (b) patch counts to reach a target mean ΔE2000, for ``auto`` and for the best
     colprof type per file, from the patch-count sweep: the smallest count from
     which every larger count in the sweep stays at or below the target
-    (the first count that reaches it is shown too when it differs); the goal
-    is a ratio colprof / calib of 3 or more;
+    (the first count that reaches it is shown too when it differs); and for the
+    adaptive run, ``calib measure --accuracy T --verify 0`` on the simulated
+    display (``--adaptive-seeds``, two by default), profiled with ``calib
+    profile`` and scored the same way: it reaches T when every seed's profile
+    is at or below T against the truth, with the largest seed's patch count.
+    The goal is a ratio colprof / calib of 3 or more;
 (c) ``calib profile`` on the 500-patch files against ``colprof -qm`` (its
     default type), ``colprof -qm -aX`` and ``colprof -qm -as``, timed in
     ``--repeats`` interleaved rounds (median reported).
@@ -65,7 +69,7 @@ sys.path.insert(0, str(ROOT))
 
 from calib.colorimetry import D50_XYZ, delta_E2000  # noqa: E402
 from calib.sequence import Runner  # noqa: E402
-from drivers.sim import make_simulation  # noqa: E402
+from drivers.sim import SimulatedDisplay, make_simulation  # noqa: E402
 from profiles import lcms  # noqa: E402
 from profiles.argyll import read_ti1, write_ti3  # noqa: E402
 
@@ -172,6 +176,40 @@ def run_calib(work, name, model, timeout, eval_RGB=None, Lab_truth=None, default
     return record
 
 
+def run_adaptive(work, preset, target, seed, timeout, eval_RGB, Lab_truth):
+    """``calib measure --accuracy TARGET --verify 0`` on the simulated display, then profiled.
+
+    The measuring runs in process (the simulator's clock, the measured settle model, the
+    same meter noise as the charts); the readings it kept go to a .ti3 that ``calib
+    profile`` turns into the profile that is scored, as for the charts.
+    """
+    from calib.session import CalibrateSettings, measure
+
+    name = f"{preset}-adaptive-{target:g}-seed{seed}"
+    settings = CalibrateSettings(
+        output=work / f"{name}-journal.icc",
+        preset=preset,
+        seed=seed,
+        accuracy=target,
+        verify=0,
+        settle_time_s=None,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        measured = measure(settings)
+    fit = measured.plan.mask("fit")
+    RGB, XYZ = measured.plan.RGB[fit], measured.XYZ_cd_m2[fit]
+    write_ti3(work / f"{name}.ti3", RGB, XYZ, description=f"bench {name}")
+    record = run_calib(work, name, "auto", timeout, eval_RGB, Lab_truth)
+    record |= {
+        "patches": int(fit.sum()),
+        "distinct": int(len(np.unique(RGB.round(6), axis=0))),
+        "measuring_time_s": float(measured.measuring_time_s),
+        "stopped": measured.adaptive.stopped_because if measured.adaptive else "",
+    }
+    return record
+
+
 def inprocess_fit_s(ti3_path, model, out_path):
     """Seconds for what ``calib profile`` does minus start-up, imports and gamut report."""
     from calib.commands.profile import file_scale_readings
@@ -259,6 +297,9 @@ def main() -> None:
     parser.add_argument("--sizes", default=None, help="sweep patch counts, comma separated")
     parser.add_argument("--repeats", type=int, default=2, help="timing rounds for goal (c)")
     parser.add_argument("--timeout", type=float, default=600.0, help="per command, seconds")
+    parser.add_argument(
+        "--adaptive-seeds", default="0,1", help="seeds of the adaptive runs (goal b); '' for none"
+    )
     args = parser.parse_args()
     if args.quick:
         presets, sizes, table_sizes = ("ips", "crosstalk"), (34, 100), (34, 100)
@@ -327,6 +368,22 @@ def main() -> None:
                 f"elapsed {time.perf_counter() - wall_start:.0f} s",
                 flush=True,
             )
+    # Goal (b), adaptive: measure until the cross-validated error reaches each target.
+    adaptive = {}  # (preset, target, seed) → record
+    seeds = [int(v) for v in args.adaptive_seeds.split(",") if v.strip()]
+    for preset in presets:
+        Lab_truth = truth_Lab(SimulatedDisplay(preset), eval_RGB)
+        for target in TARGETS:
+            for seed in seeds:
+                record = run_adaptive(work, preset, target, seed, args.timeout, eval_RGB, Lab_truth)
+                adaptive[(preset, target, seed)] = record
+                print(
+                    f"adaptive {preset} --accuracy {target:g} seed {seed}: {record['patches']} "
+                    f"patches, {mean_or_inf(record):.3f} against the truth "
+                    f"({record.get('picked')}; {record['stopped'].split(':')[0]})  "
+                    f"elapsed {time.perf_counter() - wall_start:.0f} s",
+                    flush=True,
+                )
     # Goal (c): interleaved timing rounds on the largest files.
     timing = {}
     for preset in presets:
@@ -354,7 +411,7 @@ def main() -> None:
             flush=True,
         )
     wall = time.perf_counter() - wall_start
-    table = report(files, timing, presets, sizes, table_sizes, timing_size, repeats)
+    table = report(files, adaptive, timing, presets, sizes, table_sizes, timing_size, repeats)
     load = "load average at end {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
     header = f"{version}; {len(files)} files; wall time {wall / 60:.1f} min; {load}."
     print(header)
@@ -367,12 +424,16 @@ def main() -> None:
             "wall_time_s": wall,
             "blas_threads": blas,
             "files": [{"display": p, "size": s, **v} for (p, s), v in files.items()],
+            "adaptive": [
+                {"display": p, "target": t, "seed": seed, **v}
+                for (p, t, seed), v in adaptive.items()
+            ],
             "timing": timing,
         }
         args.json.write_text(json.dumps(raw, indent=1) + "\n")
 
 
-def report(files, timing, presets, sizes, table_sizes, timing_size, repeats):
+def report(files, adaptive, timing, presets, sizes, table_sizes, timing_size, repeats):
     lines = []
     tools = [f"colprof -a{k}" for k in COLPROF_TYPES] + [f"calib {m}" for m in CALIB_MODELS]
     lines.append("#### Accuracy: ΔE2000 against the truth, mean / 95th percentile / max")
@@ -439,8 +500,11 @@ def report(files, timing, presets, sizes, table_sizes, timing_size, repeats):
     lines.append("")
     lines.append("#### Goal (b): patches needed to reach a mean ΔE2000 target")
     lines.append("")
-    lines.append("| display | target | calib auto | best colprof | colprof / calib |")
-    lines.append("|---|---|---|---|---|")
+    lines.append(
+        "| display | target | calib auto (charts) | best colprof | colprof / calib "
+        "| calib adaptive: patches, truth mean | colprof / adaptive |"
+    )
+    lines.append("|---|---|---|---|---|---|---|")
     largest = max(sizes)
     for preset in presets:
         auto_curve = {s: mean_or_inf(files[(preset, s)]["results"]["calib auto"]) for s in sizes}
@@ -456,9 +520,20 @@ def report(files, timing, presets, sizes, table_sizes, timing_size, repeats):
                 rat = f"> {largest / a_sus:.1f} (colprof does not reach it)"
             else:
                 rat = f"{c_sus / a_sus:.2f}"
+            runs = [v for (p, t, _), v in sorted(adaptive.items()) if p == preset and t == target]
+            runs_text = "; ".join(f"{v['patches']}, {mean_or_inf(v):.3f}" for v in runs) or "–"
+            reached = [v["patches"] for v in runs if mean_or_inf(v) <= target]
+            if not runs:
+                ad_rat = "–"
+            elif len(reached) < len(runs):
+                ad_rat = f"adaptive misses it ({len(runs) - len(reached)} of {len(runs)} runs)"
+            elif c_sus is None:
+                ad_rat = f"> {largest / max(reached):.1f} (colprof does not reach it)"
+            else:
+                ad_rat = f"{c_sus / max(reached):.2f}"
             lines.append(
                 f"| {preset} | {target} | {fmt_reach(a_sus, a_first, largest)} "
-                f"| {fmt_reach(c_sus, c_first, largest)} | {rat} |"
+                f"| {fmt_reach(c_sus, c_first, largest)} | {rat} | {runs_text} | {ad_rat} |"
             )
     lines.append("")
     lines.append(

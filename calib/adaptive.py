@@ -53,8 +53,10 @@ log = logging.getLogger(__name__)
 #: Models that assume the channels add; the LUT is a candidate only when they do not.
 MATRIX_MODELS = tuple(name for name in DISPLAY_MODEL_METHODS if name.startswith("matrix"))
 
-#: Distinct patches the LUT model needs before it is worth a candidate's place.
-LUT_MIN_PATCHES = 60
+#: Distinct patches the LUT model needs before it is worth a candidate's place. Its base
+#: (a matrix-shaper with white sub-pixel and pairwise terms) holds from the start set:
+#: on ``woled`` 22 patches give 0.60 ΔE2000 against the truth, every matrix model 6-8.
+LUT_MIN_PATCHES = 20
 
 
 @dataclass(frozen=True)

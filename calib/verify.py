@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_relative, delta_E2000, delta_E_statistics
 from calib.errors import CalibError
 from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
+from calib.model.checks import ADDITIVITY_TOLERANCE, mixing_errors
 from calib.model.matrix import reference_white
 
 __all__ = [
@@ -199,13 +200,22 @@ def select_model(
         raise CalibError("no model can be fitted: " + "; ".join(unavailable.values()))
     names = tuple(n for n in names if n in stats)
     scored = int(np.sum(~anchor_mask(RGB)))
-    if scored < MIN_SCORED_PATCHES and "matrix-gog" in names:
-        reason = (
-            f"only {scored} patches to cross-validate (fewer than {MIN_SCORED_PATCHES}): their "
-            "errors cannot rank the models, so auto takes matrix-gog, which holds for most "
-            "displays"
-        )
-        return ModelChoice("matrix-gog", stats, reason, heldout)
+    if scored < MIN_SCORED_PATCHES:
+        mixing = mixing_errors(RGB, XYZ_cd_m2)
+        additive = not mixing or max(mixing.values()) <= ADDITIVITY_TOLERANCE
+        fallback = "matrix-gog" if additive else "lut"
+        if fallback in names:
+            why = (
+                "which holds for most displays"
+                if additive
+                else f"as the mixes differ from the sum of their parts by up to "
+                f"{100 * max(mixing.values()):.0f} %"
+            )
+            reason = (
+                f"only {scored} patches to cross-validate (fewer than {MIN_SCORED_PATCHES}): "
+                f"their errors cannot rank the models, so auto takes {fallback}, {why}"
+            )
+            return ModelChoice(fallback, stats, reason, heldout)
     best_name = min(stats, key=lambda n: stats[n]["mean"])
     best = stats[best_name]["mean"]
     tolerance = max(AUTO_TOLERANCE_DE, AUTO_TOLERANCE_FRACTION * best)

@@ -1,22 +1,27 @@
-"""The ``lut`` display model: a matrix-shaper plus a smooth correction on a CLUT grid.
+"""The ``lut`` display model: a matrix-shaper with interaction terms plus a smooth CLUT correction.
 
 For displays whose channels do not add (a white sub-pixel, ABL, crosstalk):
 
-1. :func:`~calib.model.matrix.fit_matrix_shaper` gives per-channel curves T
-   and a matrix M. The curves, normalised to [0, 1], become the profile's A
-   curves (4096-entry tables), so the CLUT is indexed by each channel's
-   linear drive a.
+1. :func:`~calib.model.matrix.fit_interaction_shaper` gives per-channel
+   curves T, a matrix M and a 3×4 matrix N on the non-additive terms φ(a)
+   (a white sub-pixel's min(a), and the pairwise products a_i·a_j), fitted
+   jointly. The curves, normalised to [0, 1], become the profile's A curves
+   (4096-entry tables), so the CLUT is indexed by each channel's linear
+   drive a.
 2. The CLUT holds XYZ at the nodes of a g³ grid in a (g = 9 by default):
-   the matrix-shaper prediction M·T, affine in a and so reproduced exactly
-   by tetrahedral interpolation, plus a correction fitted to the readings.
+   this base, M·T + N·φ (the min term is reproduced exactly by tetrahedral
+   interpolation, the products to within h²/4 of their coefficient), plus a
+   correction fitted to the readings. The base does most of the work on
+   sparse charts: on ``woled`` a 16-patch ``targen`` chart (10 colours)
+   scores 0.66 ΔE2000 against the truth, where every matrix model is at 6-7.
 3. The correction is regularised least squares: the error is weighted
    toward CIELAB (a perceptual weight per patch in an opponent space, see
    Notes), the penalty is the squared second differences of the correction
    along each grid axis, plus a small ridge that pulls it toward zero (that
-   is, toward the matrix-shaper) where no patch says otherwise. The penalty
+   is, toward the base) where no patch says otherwise. The penalty
    weight is chosen per opponent component by exact leave-one-out
-   cross-validation over a grid of 37 values, so an additive display gets
-   the matrix-shaper back.
+   cross-validation over a grid of 37 values, so a display the base
+   describes gets the base back.
 4. The model *is* the profile's ``A2B0``: node values quantised to 16 bits
    in the PCS (D50, white Y = 1, Bradford ``chad``) and evaluated with the
    same tables and the same interpolation.
@@ -31,7 +36,7 @@ Notes
 Opponent space: o = (116 Y, 500 (X − Y), 200 (Y − Z)) on XYZ relative to the
 white, so that for a neutral colour a CIELAB difference is f′(Y)·Δo with f
 the CIELAB function. Each patch is weighted by f′(Y) of its reading; the
-prior scale of the correction at a node is 1/f′(Y) of the matrix-shaper
+prior scale of the correction at a node is 1/f′(Y) of the base
 there. This keeps the three components independent, and the whole fit is a
 ridge regression solved once by an eigendecomposition, so every penalty
 weight and its leave-one-out error come at no extra cost (well under a
@@ -55,7 +60,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib.colorimetry import XYZ_to_Lab_fast, delta_E2000
 from calib.errors import CalibError
-from calib.model.matrix import FitWarning, MatrixDisplayModel, fit_matrix_shaper, reference_white
+from calib.model.matrix import (
+    FitWarning,
+    MatrixDisplayModel,
+    fit_interaction_shaper,
+    interaction_terms,
+    reference_white,
+)
 from profiles.icc.curves import TabulatedCurve
 from profiles.icc.lut import (
     CLUT,
@@ -77,11 +88,12 @@ __all__ = [
     "inverse_lut",
 ]
 
-#: Below this many distinct patches :func:`fit_lut` refuses (CalibError). The correction is
-#: regularised toward the smoothest one, so even a few patches are worth fitting where the
-#: channels do not add: on ``woled`` targen charts of 20-45 patches the LUT scores 5.8-2.0
-#: ΔE2000 against the truth where every matrix model stays at 7.5-8.5.
-LUT_MIN_PATCHES = 16
+#: Below this many distinct patches :func:`fit_lut` refuses (CalibError). The base carries
+#: the non-additive terms and the correction is regularised toward zero, so a few patches
+#: are worth fitting where the channels do not add: on ``woled`` targen charts of 16-45
+#: patches (10-39 colours) the LUT scores 0.93-0.29 ΔE2000 against the truth where every
+#: matrix model stays at 6.5-8.5.
+LUT_MIN_PATCHES = 8
 #: Below this many distinct patches :func:`fit_lut` warns (FitWarning).
 LUT_FEW_PATCHES = 100
 #: Nodes per axis of the A2B CLUT (the fit grid).
@@ -180,12 +192,13 @@ class LutDisplayModel:
     white_luminance_cd_m2
         Luminance of the model's white (RGB = 1), cd/m².
     shaper
-        The matrix-shaper the LUT corrects; also the profile's matrix/TRC
-        fallback.
+        The matrix-shaper part of the base (its interaction terms are in the
+        table only); also the profile's matrix/TRC fallback.
     smoothing
         Penalty weights chosen for the opponent components (L, a, b).
     parameter_count
-        The shaper's parameters plus the correction's effective degrees of
+        The base's parameters (the shaper's and 12 interaction coefficients)
+        plus the correction's effective degrees of
         freedom (trace of the smoother), rounded.
     notes
         What the fit warned about.
@@ -385,9 +398,9 @@ def _fit_correction(
     """Ridge-regress the opponent residuals on the grid; pick each weight by leave-one-out.
 
     ``a`` (N, 3) CLUT inputs of the patches; ``residual`` (N, 3) reading minus
-    matrix-shaper in opponent units; ``weight`` (N,) the perceptual weight
+    base in opponent units; ``weight`` (N,) the perceptual weight
     f′(Y); ``node_scale`` (n,) the prior scale of the correction per node;
-    ``base_Y`` (n,) the matrix-shaper luminance at the nodes (white = 1).
+    ``base_Y`` (n,) the base luminance at the nodes (white = 1).
     """
     count = len(a)
     indices, weights = tetrahedral_weights(a, grid_points)
@@ -442,7 +455,7 @@ def fit_lut(
     white_XYZ_cd_m2: ArrayLike | None = None,
     grid_points: int = DEFAULT_GRID_POINTS,
 ) -> LutDisplayModel:
-    """Fit the non-additive ``lut`` model: matrix-shaper plus a smooth CLUT correction.
+    """Fit the non-additive ``lut`` model: a base with interaction terms plus a CLUT correction.
 
     Parameters
     ----------
@@ -486,7 +499,7 @@ def fit_lut(
     ...                  make_patch_set("space-filling", 128)])
     >>> model = fit_lut(RGB, display.XYZ_cd_m2(RGB))
     >>> model.method, model.grid_points, round(float(model.white_XYZ_cd_m2[1]), 1)
-    ('lut', 9, 114.0)
+    ('lut', 9, 114.1)
     """
     if not isinstance(grid_points, int | np.integer) or not 5 <= grid_points <= 13:
         raise CalibError(f"grid_points must be an integer from 5 to 13, got {grid_points!r}")
@@ -504,7 +517,7 @@ def fit_lut(
         )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FitWarning)
-        shaper = fit_matrix_shaper(RGB, XYZ, white_XYZ_cd_m2=white)
+        shaper, interaction = fit_interaction_shaper(RGB, XYZ, white_XYZ_cd_m2=white)
     notes.extend(f"lut base: {w.message}" for w in caught if issubclass(w.category, FitWarning))
 
     white_n = white / Y_w
@@ -515,7 +528,10 @@ def fit_lut(
     black_share = np.array([float(getattr(c, "black_share", 0.0)) for c in shaper.curves])
     nodes = _grid_nodes(grid_points)
     base_nodes = (black_share + (1.0 - black_share) * nodes) @ M.T
-    base_readings = (black_share + (1.0 - black_share) * a) @ M.T
+    base_nodes += interaction_terms(nodes) @ interaction.T
+    # The base as the table holds it: tetrahedral interpolation between the nodes.
+    indices, node_weights = tetrahedral_weights(a, grid_points)
+    base_readings = np.einsum("nk,nkc->nc", node_weights, base_nodes[indices])
     to_opponent = _OPPONENT / white_n[None, :]
     residual = (readings - base_readings) @ to_opponent.T
     weight = _Lab_slope(readings[:, 1])
@@ -551,7 +567,9 @@ def fit_lut(
         white_luminance_cd_m2=float(model_white[1] * Y_w),
         shaper=shaper,
         smoothing=correction.smoothing,
-        parameter_count=int(shaper.parameter_count + round(correction.degrees_of_freedom)),
+        parameter_count=int(
+            shaper.parameter_count + interaction.size + round(correction.degrees_of_freedom)
+        ),
         notes=tuple(notes),
     )
 

@@ -23,10 +23,13 @@ from calib.model.curves import GOGCurve, PowerCurve, ShaperCurve, shaper_knots
 
 __all__ = [
     "FitWarning",
+    "INTERACTION_TERM_COUNT",
     "MatrixDisplayModel",
+    "fit_interaction_shaper",
     "fit_matrix_gamma",
     "fit_matrix_gog",
     "fit_matrix_shaper",
+    "interaction_terms",
     "reference_white",
 ]
 
@@ -240,9 +243,46 @@ def _initial_matrix(
     return M, np.clip(c, 0.0, MAX_BLACK_SHARE * 0.5)
 
 
+#: Ridge weight of the interaction coefficients (ΔE2000-like residual per unit, white Y = 1):
+#: only keeps them determined where the chart cannot tell a term from the matrix.
+INTERACTION_PRIOR = 1.0
+
+
+def interaction_terms(drive: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return the non-additive terms of linear drives (N, 3) in [0, 1]: (N, 4).
+
+    ``min(r, g, b)``, the drive of a white sub-pixel on an RGBW panel (WOLED
+    panels light W from the common part of linear R, G and B), and the three
+    pairwise products ``r·g``, ``g·b``, ``b·r``: to first order, channel
+    crosstalk and power limiting that depends on what else is lit. All vanish
+    on black and on a single channel, so the primaries' ramps are unchanged.
+    """
+    return np.column_stack(
+        [
+            drive.min(axis=1),
+            drive[:, 0] * drive[:, 1],
+            drive[:, 1] * drive[:, 2],
+            drive[:, 2] * drive[:, 0],
+        ]
+    )
+
+
+INTERACTION_TERM_COUNT = 4
+
+
 def _fit(
-    family: _Family, RGB: ArrayLike, XYZ_cd_m2: ArrayLike, white_XYZ_cd_m2: ArrayLike | None
-) -> MatrixDisplayModel:
+    family: _Family,
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    white_XYZ_cd_m2: ArrayLike | None,
+    *,
+    interactions: bool = False,
+) -> tuple[MatrixDisplayModel, NDArray[np.float64]]:
+    """Fit ``family``; with ``interactions`` also a 3×4 matrix on :func:`interaction_terms`.
+
+    Returns the model and the interaction matrix (normalised XYZ, white Y = 1,
+    per term; zeros without ``interactions``).
+    """
     from scipy.optimize import least_squares
 
     RGB, XYZ = _check_inputs(RGB, XYZ_cd_m2)
@@ -253,24 +293,36 @@ def _fit(
     XYZ_n = XYZ / Y_w
     white_n = white / Y_w
     Lab_measured = XYZ_to_Lab_relative(XYZ_n, white_n)
+    K = INTERACTION_TERM_COUNT if interactions else 0
 
     p0 = family.initial()
     M0, c0 = _initial_matrix(RGB, XYZ_n, family.drive(RGB, np.zeros(3), p0))
-    x0 = np.concatenate([M0.ravel(), c0, p0])
-    lower = np.concatenate([np.full(9, -np.inf), np.zeros(3), family.lower])
-    upper = np.concatenate([np.full(9, np.inf), np.full(3, MAX_BLACK_SHARE), family.upper])
+    x0 = np.concatenate([M0.ravel(), c0, p0, np.zeros(3 * K)])
+    lower = np.concatenate(
+        [np.full(9, -np.inf), np.zeros(3), family.lower, np.full(3 * K, -np.inf)]
+    )
+    upper = np.concatenate(
+        [np.full(9, np.inf), np.full(3, MAX_BLACK_SHARE), family.upper, np.full(3 * K, np.inf)]
+    )
     x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
+    end = 12 + family.size
 
     def unpack(x):
-        return x[:9].reshape(3, 3), x[9:12], x[12:]
+        return x[:9].reshape(3, 3), x[9:12], x[12:end], x[end:].reshape(3, K)
 
     def residuals(x):
-        M, c, p = unpack(x)
-        Lab = XYZ_to_Lab_fast(family.drive(RGB, c, p) @ M.T, white_n)
-        r = (Lab - Lab_measured).ravel()
+        M, c, p, N = unpack(x)
+        if K:
+            shape = family.drive(RGB, np.zeros(3), p)
+            XYZ_model = (c + (1.0 - c) * shape) @ M.T + interaction_terms(shape) @ N.T
+        else:
+            XYZ_model = family.drive(RGB, c, p) @ M.T
+        r = (XYZ_to_Lab_fast(XYZ_model, white_n) - Lab_measured).ravel()
         if family.penalty is not None:
             weight = np.sqrt(len(RGB)) if family.penalty_grows_with_data else 1.0
             r = np.concatenate([r, family.penalty(p) * weight])
+        if K:
+            r = np.concatenate([r, INTERACTION_PRIOR * x[end:]])
         return r
 
     if not np.all(np.isfinite(residuals(x0))):
@@ -287,16 +339,17 @@ def _fit(
         message = f"{family.method}: the fit did not converge ({result.message})"
         warnings.warn(message, FitWarning, stacklevel=3)
         notes.append(message)
-    M, c, p = unpack(result.x)
+    M, c, p, N = unpack(result.x)
     if not np.all(np.isfinite(result.x)):
         raise CalibError(f"{family.method}: the fit produced non-finite parameters")
-    return MatrixDisplayModel(
+    model = MatrixDisplayModel(
         method=family.method,
         matrix_cd_m2=M * Y_w,
         curves=family.curves(c, p),
         parameter_count=12 + family.size,
         notes=tuple(notes),
     )
+    return model, (N if K else np.zeros((3, INTERACTION_TERM_COUNT)))
 
 
 def fit_matrix_gamma(
@@ -313,14 +366,14 @@ def fit_matrix_gamma(
     white_XYZ_cd_m2
         Reference white for the CIELAB weighting; the measured white by default.
     """
-    return _fit(_gamma_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)
+    return _fit(_gamma_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
 
 
 def fit_matrix_gog(
     RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
 ) -> MatrixDisplayModel:
     """Fit a matrix with per-channel gain-offset-gamma curves (see :func:`fit_matrix_gamma`)."""
-    return _fit(_gog_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)
+    return _fit(_gog_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
 
 
 def fit_matrix_shaper(
@@ -337,4 +390,29 @@ def fit_matrix_shaper(
     neighbouring knots, so sparse data gives a smooth curve rather than a
     wiggly one. See :func:`fit_matrix_gamma` for the other parameters.
     """
-    return _fit(_shaper_family(knot_count, smoothness), RGB, XYZ_cd_m2, white_XYZ_cd_m2)
+    return _fit(_shaper_family(knot_count, smoothness), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+
+
+def fit_interaction_shaper(
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    *,
+    white_XYZ_cd_m2: ArrayLike | None = None,
+    knot_count: int = 12,
+    smoothness: float = 0.5,
+) -> tuple[MatrixDisplayModel, NDArray[np.float64]]:
+    """Fit a matrix-shaper plus a 3×4 matrix N on :func:`interaction_terms` of the shapes.
+
+    XYZ = M·(c + (1 − c)·s(V)) + N·φ(s(V)), with s the normalised shaper curves
+    and φ the white sub-pixel and pairwise terms, fitted jointly so the curves
+    are not bent to absorb what the channels do together. The ``lut`` model's
+    base. Returns the matrix-shaper (M and the curves) and N (normalised XYZ,
+    white Y = 1).
+    """
+    return _fit(
+        _shaper_family(knot_count, smoothness),
+        RGB,
+        XYZ_cd_m2,
+        white_XYZ_cd_m2,
+        interactions=True,
+    )

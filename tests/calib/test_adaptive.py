@@ -85,14 +85,13 @@ def test_an_additive_display_stops_at_the_target_after_a_few_dozen_patches() -> 
 
 def test_a_non_additive_display_grows_the_plan_for_the_lut() -> None:
     read, elapsed = simulated_measure("woled")
-    spec = AdaptiveSpec(accuracy_dE=0.3, max_patches=100, verification=0)
+    spec = AdaptiveSpec(accuracy_dE=0.05, max_patches=60, verification=0)
     result = measure_adaptively(spec, read, elapsed_s=elapsed)
     assert not result.additive and "lut" in result.candidates
     assert result.notes and "do not add" in result.notes[0]
-    assert len(result.RGB) == 100 and result.stopped_because.startswith("patch budget")
-    assert result.steps[-1].chosen == "lut"
-    # the LUT is first tried once it has enough patches, and then wins
-    assert "lut" not in result.steps[0].candidates and "lut" in result.steps[1].candidates
+    assert len(result.RGB) == 60 and result.stopped_because.startswith("patch budget")
+    # the LUT is tried from the start set on, and wins every round
+    assert all(step.chosen == "lut" for step in result.steps)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         lut = fit_display_model(result.RGB, result.XYZ_cd_m2, method="lut")

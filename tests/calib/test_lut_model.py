@@ -8,9 +8,9 @@ fresh 8-bit patches. Measured when this was written (mean / p95 / max ΔE2000):
 =========  ====================  ====================
 display    lut                   matrix-shaper
 =========  ====================  ====================
-woled      0.35 / 0.94 / 2.09    3.05 / 6.49 / 8.77
-crosstalk  0.08 / 0.17 / 0.85    0.24 / 0.48 / 0.84
-ips        0.037 / 0.084 / 0.30  0.037 / 0.083 / 0.31
+woled      0.089 / 0.19 / 0.32   3.05 / 6.49 / 8.77
+crosstalk  0.059 / 0.15 / 0.82   0.24 / 0.48 / 0.84
+ips        0.044 / 0.090 / 0.29  0.037 / 0.083 / 0.31
 =========  ====================  ====================
 """
 
@@ -30,7 +30,7 @@ from calib.colorimetry import D50_XYZ, XYZ_to_Lab_relative, delta_E2000
 from calib.errors import CalibError
 from calib.model import DISPLAY_MODEL_METHODS
 from calib.model.lut import LUT_MIN_PATCHES, LutDisplayModel, fit_lut
-from calib.model.matrix import FitWarning, fit_matrix_shaper
+from calib.model.matrix import FitWarning, fit_matrix_shaper, interaction_terms
 from calib.patches import make_patch_set
 from calib.report import display_report
 from calib.sequence import Runner
@@ -309,6 +309,26 @@ def test_b2a_clips_out_of_gamut_colours_to_the_nearest_shown(fitted):
 
 
 # -- stability ------------------------------------------------------------------------
+
+
+def test_a_targen_sized_chart_of_ten_colours_is_enough_for_woled():
+    # 4 white, 4 black, the primaries, the secondaries and two mixes: 10 distinct colours
+    mixes = [[0.0, 1.0, 1.0], [1.0, 0.0, 1.0], [1.0, 1.0, 0.0], [0.66, 0.54, 0.49], [1, 0.19, 0.81]]
+    RGB = np.vstack([np.ones((4, 3)), np.zeros((4, 3)), np.eye(3), mixes])
+    display, XYZ = measure("woled", RGB)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FitWarning)
+        lut, shaper = fit_lut(RGB, XYZ), fit_matrix_shaper(RGB, XYZ)
+    # measured: 0.93 against 6.5 (the white sub-pixel term of the base does most of it)
+    assert truth_delta_E(lut, display).mean() < 0.2 * truth_delta_E(shaper, display).mean()
+    assert truth_delta_E(lut, display).mean() < 1.5
+
+
+def test_interaction_terms_vanish_on_black_and_on_each_primary_alone(rng):
+    ramps = np.vstack([np.zeros((1, 3)), *(np.outer(rng.random(5), axis) for axis in np.eye(3))])
+    assert np.all(interaction_terms(ramps) == 0.0)
+    grey = np.full((1, 3), 0.5)
+    assert interaction_terms(grey).tolist() == [[0.5, 0.25, 0.25, 0.25]]
 
 
 def test_too_few_patches_is_a_clear_error():

@@ -148,3 +148,13 @@ def test_auto_on_a_chart_too_small_to_cross_validate_takes_gog(rng):
     assert choice.reason.startswith("only 5 patches to cross-validate (fewer than 8)")
     more = np.vstack([RGB, rng.random((10, 3))])  # 15 to score: cross-validation decides
     assert not select_model(more, SimulatedDisplay("ips").XYZ_cd_m2(more)).reason.startswith("only")
+
+
+def test_auto_on_a_tiny_chart_of_a_display_whose_channels_do_not_add_takes_the_lut(rng):
+    # the same 16-patch shape, with the secondaries: the mixes say the matrix cannot hold
+    mixes = np.vstack([[0.0, 1.0, 1.0], [1.0, 1.0, 0.0], rng.random((3, 3))])
+    RGB = np.vstack([np.ones((4, 3)), np.zeros((4, 3)), np.eye(3), mixes])
+    XYZ = SimulatedDisplay("woled").XYZ_cd_m2(RGB)
+    choice = select_model(RGB, XYZ)
+    assert choice.method == "lut"
+    assert "takes lut, as the mixes differ from the sum of their parts by up to" in choice.reason
