@@ -32,7 +32,7 @@ TARGETS = {
     "ips": [None, 0.5, 0.3],
     "wide": [None, 0.5, 0.3],
     "crosstalk": [None, 0.5, 0.3],
-    "woled": [None, 1.0, 0.7],
+    "woled": [None, 0.5, 0.3],
 }
 
 
