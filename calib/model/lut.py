@@ -5,7 +5,9 @@ For displays whose channels do not add (a white sub-pixel, ABL, crosstalk):
 1. :func:`~calib.model.matrix.fit_interaction_shaper` gives per-channel
    curves T, a matrix M and a 3×4 matrix N on the non-additive terms φ(a)
    (a white sub-pixel's min(a), and the pairwise products a_i·a_j), fitted
-   jointly. The curves, normalised to [0, 1], become the profile's A curves
+   jointly; where white and the secondaries are the sums of their primaries
+   (within 3 %), :func:`~calib.model.matrix.fit_matrix_shaper` alone (N = 0).
+   The curves, normalised to [0, 1], become the profile's A curves
    (4096-entry tables), so the CLUT is indexed by each channel's linear
    drive a.
 2. The CLUT holds XYZ at the nodes of a g³ grid in a (g = 9 by default):
@@ -60,10 +62,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib.colorimetry import XYZ_to_Lab_fast, delta_E2000
 from calib.errors import CalibError
+from calib.model.checks import ADDITIVITY_TOLERANCE, mixing_errors
 from calib.model.matrix import (
+    INTERACTION_TERM_COUNT,
     FitWarning,
     MatrixDisplayModel,
     fit_interaction_shaper,
+    fit_matrix_shaper,
     interaction_terms,
     reference_white,
 )
@@ -345,6 +350,18 @@ def _check_readings(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> tuple[NDArray, NDAr
     return RGB, XYZ, distinct
 
 
+def _channels_add(RGB: NDArray[np.float64], XYZ: NDArray[np.float64]) -> bool:
+    """Whether white and the secondaries measured are the sums of their primaries.
+
+    Only then does the base leave out its interaction terms: on an additive display they
+    would follow the noise of the few white readings (on ``ips`` they took a 159-patch
+    plan from 0.147 to 0.184 ΔE2000 against the truth). Without the patches to tell, the
+    terms stay in.
+    """
+    errors = mixing_errors(RGB, XYZ)
+    return bool(errors) and max(errors.values()) <= ADDITIVITY_TOLERANCE
+
+
 def _a_curves(shaper: MatrixDisplayModel) -> tuple[TabulatedCurve, ...]:
     """The shaper's curves normalised to run from 0 to 1: the profile's A curves."""
     x = np.linspace(0.0, 1.0, _A_CURVE_ENTRIES)
@@ -517,7 +534,11 @@ def fit_lut(
         )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FitWarning)
-        shaper, interaction = fit_interaction_shaper(RGB, XYZ, white_XYZ_cd_m2=white)
+        if _channels_add(RGB, XYZ):
+            shaper = fit_matrix_shaper(RGB, XYZ, white_XYZ_cd_m2=white)
+            interaction = np.zeros((3, INTERACTION_TERM_COUNT))
+        else:
+            shaper, interaction = fit_interaction_shaper(RGB, XYZ, white_XYZ_cd_m2=white)
     notes.extend(f"lut base: {w.message}" for w in caught if issubclass(w.category, FitWarning))
 
     white_n = white / Y_w
