@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-MODEL_NAMES = ("auto", "matrix-gamma", "matrix-gog", "matrix-shaper", "lut")
+MODEL_NAMES = ("auto", "matrix-gamma", "matrix-gog-shared", "matrix-gog", "matrix-shaper", "lut")
 REFERENCE_NAMES = ("srgb", "display-p3", "adobe-rgb", "rec2020", "dci-p3")
 
 

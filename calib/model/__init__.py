@@ -12,6 +12,7 @@ from calib.model.matrix import (
     MatrixDisplayModel,
     fit_matrix_gamma,
     fit_matrix_gog,
+    fit_matrix_gog_shared,
     fit_matrix_shaper,
 )
 
@@ -26,6 +27,7 @@ __all__ = [
 #: name → fitting function, simplest first. The CLI's --model choices come from here.
 DISPLAY_MODEL_METHODS: dict[str, Callable[..., Any]] = {
     "matrix-gamma": fit_matrix_gamma,
+    "matrix-gog-shared": fit_matrix_gog_shared,
     "matrix-gog": fit_matrix_gog,
     "matrix-shaper": fit_matrix_shaper,
     "lut": fit_lut,

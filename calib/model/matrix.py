@@ -28,6 +28,7 @@ __all__ = [
     "fit_interaction_shaper",
     "fit_matrix_gamma",
     "fit_matrix_gog",
+    "fit_matrix_gog_shared",
     "fit_matrix_shaper",
     "interaction_terms",
     "reference_white",
@@ -162,6 +163,29 @@ def _gog_family() -> _Family:
         lambda: np.tile([1.0, 2.2], 3),
         np.tile([0.5, 0.3], 3),
         np.tile([2.0, 6.0], 3),
+        drive,
+        curves,
+        penalty,
+        penalty_grows_with_data=False,
+    )
+
+
+def _shared_gog_family() -> _Family:
+    def drive(RGB, c, p):
+        return c + (1.0 - c) * np.maximum(p[0] * RGB + 1.0 - p[0], 0.0) ** p[1]
+
+    def curves(c, p):
+        return tuple(GOGCurve(float(p[0]), float(p[1]), float(c[i])) for i in range(3))
+
+    def penalty(p):
+        return GOG_GAIN_PRIOR * (p[:1] - 1.0)
+
+    return _Family(
+        "matrix-gog-shared",
+        2,
+        lambda: np.array([1.0, 2.2]),
+        np.array([0.5, 0.3]),
+        np.array([2.0, 6.0]),
         drive,
         curves,
         penalty,
@@ -374,6 +398,19 @@ def fit_matrix_gog(
 ) -> MatrixDisplayModel:
     """Fit a matrix with per-channel gain-offset-gamma curves (see :func:`fit_matrix_gamma`)."""
     return _fit(_gog_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+
+
+def fit_matrix_gog_shared(
+    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+) -> MatrixDisplayModel:
+    """Fit a matrix with one gain-offset-gamma curve shared by the three channels.
+
+    For displays whose channels follow the same tone curve (a BT.1886 or sRGB
+    target calibrated into the panel), as ArgyllCMS's ``colprof -aS`` assumes:
+    two curve parameters instead of six, so small charts determine it. Each
+    channel keeps its own black share. See :func:`fit_matrix_gamma`.
+    """
+    return _fit(_shared_gog_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
 
 
 def fit_matrix_shaper(

@@ -107,6 +107,34 @@ class TestFits:
         per_channel = truth_error(fit_display_model(RGB, XYZ, method="matrix-gog"), display, rng)
         assert one.mean() > 3 * per_channel.mean()
 
+    def test_one_shared_curve_with_an_offset_on_a_sparse_chart_of_a_shared_curve_display(self):
+        # BT.1886 on every channel (the simulated "wide"), a chart of 14 colours, as targen's 20
+        from drivers.sim import SimulatedDisplay
+
+        display = SimulatedDisplay("wide")
+        rng = np.random.default_rng(5)
+        RGB = np.vstack([np.ones((2, 3)), np.zeros((2, 3)), np.eye(3), rng.random((9, 3))])
+        XYZ = display.XYZ_cd_m2(RGB) * (1 + rng.normal(0, 0.002, RGB.shape))
+        shared = fit_display_model(RGB, XYZ, method="matrix-gog-shared")
+        per_channel = fit_display_model(RGB, XYZ, method="matrix-gog")
+        curve = shared.curves[0]
+        assert all((c.gain, c.gamma) == (curve.gain, curve.gamma) for c in shared.curves)
+        assert curve.gamma == pytest.approx(2.4, abs=0.1)  # BT.1886: γ 2.4, gain 1/(1 + b)
+        assert curve.gain == pytest.approx(0.968, abs=0.02)
+
+        def truth(model):
+            return truth_error(model, display.XYZ_cd_m2, np.random.default_rng(1)).mean()
+
+        assert truth(shared) < truth(per_channel) + 0.01  # four parameters fewer, no loss
+        ips = SimulatedDisplay("ips")  # 2.15, 2.22, 2.30: one curve cannot follow
+        ips_XYZ = ips.XYZ_cd_m2(RGB)
+        one = fit_display_model(RGB, ips_XYZ, method="matrix-gog-shared")
+        three = fit_display_model(RGB, ips_XYZ, method="matrix-gog")
+        rng_truth = np.random.default_rng(1)
+        assert truth_error(one, ips.XYZ_cd_m2, rng_truth).mean() > 2 * (
+            truth_error(three, ips.XYZ_cd_m2, rng_truth).mean()
+        )
+
     @pytest.mark.parametrize("method", list(DISPLAY_MODEL_METHODS))
     def test_every_model_is_finite_on_noisy_negative_dark_readings(self, method, rng):
         display = additive_display(black=(0.0, 0.0, 0.0))
@@ -141,3 +169,15 @@ def test_fast_lab_equals_colour_science(rng):
     np.testing.assert_allclose(
         XYZ_to_Lab_fast(XYZ, white), XYZ_to_Lab_relative(XYZ, white), atol=1e-9
     )
+
+
+@pytest.mark.parametrize("preset, expected", [("wide", "matrix-gog-shared"), ("ips", "matrix-gog")])
+def test_auto_takes_one_shared_curve_only_where_the_channels_share_it(preset, expected):
+    from calib.verify import select_model
+    from drivers.sim import SimulatedDisplay
+
+    rng = np.random.default_rng(3)
+    RGB = training_set(rng, 60)
+    XYZ = SimulatedDisplay(preset).XYZ_cd_m2(RGB) * (1 + rng.normal(0, 0.002, RGB.shape))
+    choice = select_model(RGB, XYZ)
+    assert choice.method == expected, choice.reason
