@@ -207,6 +207,10 @@ class LutDisplayModel:
         freedom (trace of the smoother), rounded.
     notes
         What the fit warned about.
+    interaction
+        The base's 3×4 matrix on :func:`~calib.model.matrix.interaction_terms`
+        (normalised XYZ, white Y = 1); ``None`` where the channels add and the
+        base is the matrix-shaper alone.
     """
 
     a2b: LutAToB
@@ -216,6 +220,7 @@ class LutDisplayModel:
     smoothing: tuple[float, float, float]
     parameter_count: int = 0
     notes: tuple[str, ...] = field(default_factory=tuple)
+    interaction: NDArray[np.float64] | None = None
     method: str = "lut"
 
     @property
@@ -256,7 +261,8 @@ class LutDisplayModel:
     def describe_curves(self) -> list[str]:
         """Return one line per channel: its input shaper, then the CLUT."""
         g = self.grid_points
-        return [f"{text}; then a {g}³ CLUT" for text in self.shaper.describe_curves()]
+        terms = "" if self.interaction is None else "white sub-pixel and pairwise terms and "
+        return [f"{text}; then {terms}a {g}³ CLUT" for text in self.shaper.describe_curves()]
 
     @functools.cached_property
     def b2a(self) -> LutBToA:
@@ -534,7 +540,8 @@ def fit_lut(
         )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FitWarning)
-        if _channels_add(RGB, XYZ):
+        additive = _channels_add(RGB, XYZ)
+        if additive:
             shaper = fit_matrix_shaper(RGB, XYZ, white_XYZ_cd_m2=white)
             interaction = np.zeros((3, INTERACTION_TERM_COUNT))
         else:
@@ -589,9 +596,12 @@ def fit_lut(
         shaper=shaper,
         smoothing=correction.smoothing,
         parameter_count=int(
-            shaper.parameter_count + interaction.size + round(correction.degrees_of_freedom)
+            shaper.parameter_count
+            + (0 if additive else interaction.size)
+            + round(correction.degrees_of_freedom)
         ),
         notes=tuple(notes),
+        interaction=None if additive else interaction,
     )
 
 

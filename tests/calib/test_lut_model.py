@@ -120,6 +120,11 @@ def test_not_worse_than_matrix_shaper_on_an_additive_display(fitted):
     assert lut.mean() <= matrix.mean() + 0.01
     assert np.percentile(lut, 95) <= np.percentile(matrix, 95) + 0.02
     assert max(model.smoothing) >= 1.0  # the correction is smoothed away
+    assert model.interaction is None  # white and the secondaries add: no interaction terms
+    woled = fitted["woled"][3]
+    # the white sub-pixel: white is 1, the primaries add up to 0.55 of it (ABL aside)
+    assert woled.interaction is not None and 0.35 < woled.interaction[1, 0] < 0.6
+    assert "white sub-pixel and pairwise terms" in woled.describe_curves()[0]
 
 
 def test_auto_prefers_the_lut_only_where_it_holds(fitted, monkeypatch):
