@@ -36,9 +36,10 @@ AUTO_TOLERANCE_FRACTION = 0.10
 #: With fewer patches than this to score (besides white, black and the primaries), the
 #: cross-validated errors cannot rank the models: on a 16-patch targen chart of ``ips``
 #: (5 scored) ``matrix-gog`` cross-validated at 1.03 against 0.91 for ``matrix-gamma``,
-#: yet scored 0.27 against 0.71 on the true display. ``auto`` then takes ``matrix-gog``,
-#: the model that holds for most displays (the ``lut`` needs more distinct patches than
-#: such a chart has).
+#: yet scored 0.27 against 0.71 on the true display. ``auto`` then decides without
+#: cross-validation: the ``lut`` where white or a secondary is not the sum of its
+#: primaries, otherwise ``matrix-gog``, or ``matrix-gog-shared`` where one curve fits the
+#: readings about as well as three (:func:`_one_curve_is_enough`).
 MIN_SCORED_PATCHES = 8
 
 
@@ -165,6 +166,37 @@ class ModelChoice:
     heldout: dict[str, NDArray[np.float64]] | None = None
 
 
+def _one_curve_is_enough(
+    RGB: NDArray[np.float64], XYZ_cd_m2: NDArray[np.float64], white: ArrayLike | None
+) -> tuple[bool, str]:
+    """Whether one shared curve fits as well as three, by BIC on the self-fit; and why.
+
+    For charts too small to cross-validate. The self-fit RMS ΔE2000 of the shared
+    curve is within a few percent of the per-channel one's where the channels share a
+    curve, and 2-13 times it where they do not (targen charts of 16 and 20 patches of
+    four simulated displays), so the Bayesian information criterion (the residual
+    count n, the four parameters the shared curve saves) separates them.
+    """
+    n = 3 * len(RGB)
+    rms = {}
+    for name in ("matrix-gog-shared", "matrix-gog"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = fit_display_model(RGB, XYZ_cd_m2, method=name, white_XYZ_cd_m2=white)
+        errors = fit_delta_E(model, RGB, XYZ_cd_m2, white)
+        rms[name] = max(float(np.sqrt(np.mean(errors**2))), 1e-9)
+    gain = n * 2.0 * np.log(rms["matrix-gog-shared"] / rms["matrix-gog"])
+    shared_wins = bool(gain <= 4 * np.log(n))
+    why = (
+        f"one shared curve fits the readings nearly as well as three (self-fit RMS "
+        f"{rms['matrix-gog-shared']:.3f} against {rms['matrix-gog']:.3f} ΔE2000; BIC)"
+        if shared_wins
+        else f"three curves fit the readings much better than one (self-fit RMS "
+        f"{rms['matrix-gog']:.3f} against {rms['matrix-gog-shared']:.3f} ΔE2000; BIC)"
+    )
+    return shared_wins, why
+
+
 def select_model(
     RGB: ArrayLike,
     XYZ_cd_m2: ArrayLike,
@@ -204,13 +236,16 @@ def select_model(
         mixing = mixing_errors(RGB, XYZ_cd_m2)
         additive = not mixing or max(mixing.values()) <= ADDITIVITY_TOLERANCE
         fallback = "matrix-gog" if additive else "lut"
+        why = (
+            "which holds for most displays"
+            if additive
+            else f"as the mixes differ from the sum of their parts by up to "
+            f"{100 * max(mixing.values()):.0f} %"
+        )
+        if additive and {"matrix-gog", "matrix-gog-shared"} <= set(names):
+            shared_wins, why = _one_curve_is_enough(RGB, XYZ_cd_m2, white_XYZ_cd_m2)
+            fallback = "matrix-gog-shared" if shared_wins else "matrix-gog"
         if fallback in names:
-            why = (
-                "which holds for most displays"
-                if additive
-                else f"as the mixes differ from the sum of their parts by up to "
-                f"{100 * max(mixing.values()):.0f} %"
-            )
             reason = (
                 f"only {scored} patches to cross-validate (fewer than {MIN_SCORED_PATCHES}): "
                 f"their errors cannot rank the models, so auto takes {fallback}, {why}"

@@ -150,6 +150,18 @@ def test_auto_on_a_chart_too_small_to_cross_validate_takes_gog(rng):
     assert not select_model(more, SimulatedDisplay("ips").XYZ_cd_m2(more)).reason.startswith("only")
 
 
+def test_auto_on_a_tiny_chart_takes_one_shared_curve_where_the_channels_share_it(rng):
+    RGB = np.vstack([np.ones((4, 3)), np.zeros((4, 3)), np.eye(3), rng.random((5, 3))])
+    for preset, expected, why in (
+        ("wide", "matrix-gog-shared", "one shared curve fits the readings nearly as well"),
+        ("ips", "matrix-gog", "three curves fit the readings much better than one"),
+    ):
+        display = SimulatedDisplay(preset)
+        XYZ = display.XYZ_cd_m2(RGB) * (1 + rng.normal(0, 0.002, RGB.shape))
+        choice = select_model(RGB, XYZ)
+        assert choice.method == expected and why in choice.reason, choice.reason
+
+
 def test_auto_on_a_tiny_chart_of_a_display_whose_channels_do_not_add_takes_the_lut(rng):
     # the same 16-patch shape, with the secondaries: the mixes say the matrix cannot hold
     mixes = np.vstack([[0.0, 1.0, 1.0], [1.0, 1.0, 0.0], rng.random((3, 3))])
