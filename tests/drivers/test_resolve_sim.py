@@ -7,6 +7,7 @@ one time line.
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import socket
 import struct
@@ -100,7 +101,9 @@ def test_garbage_from_the_server_drops_the_connection_not_the_client() -> None:
             bad.sendall(struct.pack(">I", 0) + b"junk")  # a zero length: the stream is lost
             with bad:
                 bad.settimeout(DEADLINE_S)
-                assert bad.recv(16) == b""  # the client hung up
+                # the client hung up: a FIN, or a RST when "junk" was still unread
+                with contextlib.suppress(ConnectionResetError):
+                    assert bad.recv(16) == b""
             good, _ = listener.accept()  # and connected again
             with good:
                 good.sendall(encode_message((0, 255, 0)))
