@@ -82,9 +82,11 @@ def format_display_report(report: dict[str, Any]) -> str:
     lines.append(f"Model          {report['model']} (requested: {report['model_requested']})")
     if "model_choice" in report:
         lines.append(f"  chosen for    {report['model_choice']['reason']}")
-        for name, stats in report["model_choice"]["candidates_cv_dE2000"].items():
+        candidates = report["model_choice"]["candidates_cv_dE2000"]
+        width = max(13, *(len(name) for name in candidates))
+        for name, stats in candidates.items():
             lines.append(
-                f"  {name:<13} cross-validated ΔE2000 mean {stats['mean']:.3f}  "
+                f"  {name:<{width}} cross-validated ΔE2000 mean {stats['mean']:.3f}  "
                 f"p95 {stats['p95']:.3f}  max {stats['max']:.3f}"
             )
     for name, xy in report["primaries_xy"].items():

@@ -181,3 +181,16 @@ def test_auto_takes_one_shared_curve_only_where_the_channels_share_it(preset, ex
     XYZ = SimulatedDisplay(preset).XYZ_cd_m2(RGB) * (1 + rng.normal(0, 0.002, RGB.shape))
     choice = select_model(RGB, XYZ)
     assert choice.method == expected, choice.reason
+
+
+def test_the_report_lines_up_every_candidate_of_auto(rng):
+    from calib.pipeline import fit_readings
+    from calib.report import format_display_report
+
+    display = additive_display()
+    RGB = training_set(rng, 40)
+    result = fit_readings(RGB, display(RGB))
+    lines = [line for line in format_display_report(result.report).splitlines()]
+    rows = [line for line in lines if "cross-validated ΔE2000 mean" in line]
+    assert len(rows) == len(DISPLAY_MODEL_METHODS)
+    assert len({row.index("cross-validated") for row in rows}) == 1, rows
