@@ -108,7 +108,8 @@ def test_garbage_from_the_server_drops_the_connection_not_the_client() -> None:
             with good:
                 good.sendall(encode_message((0, 255, 0)))
                 assert client.wait_for_patches(1, DEADLINE_S)
-            assert display.current_patch.RGB == (0.0, 1.0, 0.0)
+                # inside: closing ends the session, and the client restores the display
+                assert display.current_patch.RGB == (0.0, 1.0, 0.0)
             assert client.error is None
 
 
