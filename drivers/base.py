@@ -49,6 +49,7 @@ class Closing:
     """``with`` support for a device or link: entering gives it, leaving closes it.
 
     For classes with a ``close()`` method; ``with open_colorimeter(...) as meter:``.
+    Servers override ``__enter__`` to start first.
     """
 
     def __enter__(self) -> Self:

@@ -101,12 +101,14 @@ def command(measurements, preset, models, patch_counts, out_dir, seed, as_json) 
         click.echo(json.dumps(result))
         return
     click.echo(f"Trade-off on {source}")
-    click.echo(f"{'model':<15}{'patches':>8}{'time s':>9}{'ΔE mean':>9}{'ΔE p95':>9}")
+    width = max(15, *(len(p.model) + 2 for p in points)) if points else 15
+    click.echo(f"{'model':<{width}}{'patches':>8}{'time s':>9}{'ΔE mean':>9}{'ΔE p95':>9}")
     for p in points:
         time_text = f"{p.measuring_time_s:9.1f}" if p.measuring_time_s is not None else f"{'-':>9}"
         flags = ("  pareto" if p.pareto else "") + ("  auto" if p.auto_choice else "")
         click.echo(
-            f"{p.model:<15}{p.patches:>8}{time_text}{p.dE2000_mean:>9.3f}{p.dE2000_p95:>9.3f}{flags}"
+            f"{p.model:<{width}}{p.patches:>8}{time_text}"
+            f"{p.dE2000_mean:>9.3f}{p.dE2000_p95:>9.3f}{flags}"
         )
     if out_dir is not None:
         click.echo(f"Written        {out_dir}/tradeoff.csv, .json, .png")

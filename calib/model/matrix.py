@@ -146,46 +146,31 @@ def _gamma_family() -> _Family:
 GOG_GAIN_PRIOR = 8.0
 
 
-def _gog_family() -> _Family:
+def _gog_family(*, shared: bool = False) -> _Family:
+    """Per-channel (gain, gamma) pairs, or one pair for the three channels (``shared``)."""
+    pairs = 1 if shared else 3
+
+    def per_channel(p):
+        return np.tile(p, 3) if shared else p
+
     def drive(RGB, c, p):
-        gain, gamma = p[0::2], p[1::2]
+        q = per_channel(p)
+        gain, gamma = q[0::2], q[1::2]
         return c + (1.0 - c) * np.maximum(gain * RGB + 1.0 - gain, 0.0) ** gamma
 
     def curves(c, p):
-        return tuple(GOGCurve(float(p[2 * i]), float(p[2 * i + 1]), float(c[i])) for i in range(3))
+        q = per_channel(p)
+        return tuple(GOGCurve(float(q[2 * i]), float(q[2 * i + 1]), float(c[i])) for i in range(3))
 
     def penalty(p):
         return GOG_GAIN_PRIOR * (p[0::2] - 1.0)
 
     return _Family(
-        "matrix-gog",
-        6,
-        lambda: np.tile([1.0, 2.2], 3),
-        np.tile([0.5, 0.3], 3),
-        np.tile([2.0, 6.0], 3),
-        drive,
-        curves,
-        penalty,
-        penalty_grows_with_data=False,
-    )
-
-
-def _shared_gog_family() -> _Family:
-    def drive(RGB, c, p):
-        return c + (1.0 - c) * np.maximum(p[0] * RGB + 1.0 - p[0], 0.0) ** p[1]
-
-    def curves(c, p):
-        return tuple(GOGCurve(float(p[0]), float(p[1]), float(c[i])) for i in range(3))
-
-    def penalty(p):
-        return GOG_GAIN_PRIOR * (p[:1] - 1.0)
-
-    return _Family(
-        "matrix-gog-shared",
-        2,
-        lambda: np.array([1.0, 2.2]),
-        np.array([0.5, 0.3]),
-        np.array([2.0, 6.0]),
+        "matrix-gog-shared" if shared else "matrix-gog",
+        2 * pairs,
+        lambda: np.tile([1.0, 2.2], pairs),
+        np.tile([0.5, 0.3], pairs),
+        np.tile([2.0, 6.0], pairs),
         drive,
         curves,
         penalty,
@@ -410,7 +395,7 @@ def fit_matrix_gog_shared(
     two curve parameters instead of six, so small charts determine it. Each
     channel keeps its own black share. See :func:`fit_matrix_gamma`.
     """
-    return _fit(_shared_gog_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(_gog_family(shared=True), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
 
 
 def fit_matrix_shaper(

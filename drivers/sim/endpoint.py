@@ -11,13 +11,14 @@ import contextlib
 import os
 import threading
 from collections.abc import Callable
-from types import TracebackType
 from typing import Any, Self
+
+from drivers.base import Closing
 
 __all__ = ["BackgroundEndpoint"]
 
 
-class BackgroundEndpoint:
+class BackgroundEndpoint(Closing):
     """Base of simulated peers; subclasses define ``_run`` and call ``_init_background``."""
 
     patches: list[Any]
@@ -57,14 +58,6 @@ class BackgroundEndpoint:
 
     def __enter__(self) -> Self:
         return self.start()
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def close(self, timeout_s: float = 5.0) -> None:
         """Stop the thread and release what it holds (idempotent)."""

@@ -20,8 +20,8 @@ import select
 import threading
 import tty
 from collections.abc import Iterable
-from types import TracebackType
 
+from drivers.base import Closing
 from drivers.sim.faults import Fault, FaultPlan
 from drivers.sim.wire_base import Reply, Request, WireProtocol
 
@@ -30,7 +30,7 @@ __all__ = ["PtyServer"]
 log = logging.getLogger(__name__)
 
 
-class PtyServer:
+class PtyServer(Closing):
     """Serve a wire protocol on a pseudo-terminal until closed.
 
     Parameters
@@ -109,14 +109,6 @@ class PtyServer:
 
     def __enter__(self) -> PtyServer:
         return self.start()
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()
 
     def close(self, timeout_s: float = 5.0) -> None:
         """Stop serving and close the pty (idempotent)."""

@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from calib.colorimetry import D50_XYZ, delta_E2000
+from calib.model import DISPLAY_MODEL_METHODS
 from calib.pipeline import fit_readings
 from calib.session import CalibrateSettings, run_calibration
 from profiles import lcms
@@ -69,7 +70,7 @@ def calibrated(tmp_path_factory):
 
 
 @pytest.mark.parametrize("version", [2, 4])
-@pytest.mark.parametrize("method", ["matrix-gamma", "matrix-gog", "matrix-shaper"])
+@pytest.mark.parametrize("method", [m for m in DISPLAY_MODEL_METHODS if m.startswith("matrix")])
 def test_littlecms_agrees_with_the_model(calibrated, method, version):
     root, _, ti3, _ = calibrated
     result = fit_readings(ti3.RGB, ti3.XYZ_cd_m2, model=method)
