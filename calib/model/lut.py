@@ -306,7 +306,7 @@ class LutDisplayModel:
             this model's white, so colour managers without LUT support still
             work; ``wtpt``, ``chad``, ``lumi``, ``desc``, ``cprt``.
         """
-        from profiles.icc.lut import build_lut_display_profile
+        from profiles.icc.build import build_lut_display_profile
 
         white = self.white_XYZ_cd_m2
         Y_w = float(white[1])

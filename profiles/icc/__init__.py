@@ -5,13 +5,18 @@ Layers, lowest first: :mod:`~profiles.icc.binary` (big-endian primitives),
 :mod:`~profiles.icc.tags` (tag signature → permitted types by version),
 :mod:`~profiles.icc.profile` (header, tag table, profile ID, files),
 :mod:`~profiles.icc.curves` (``para``/``curv`` curves shared with the model)
-and :mod:`~profiles.icc.build` (a matrix/TRC display profile from numbers).
+and :mod:`~profiles.icc.build` (a matrix/TRC or LUT display profile from numbers),
+the only layer that assembles profiles: the tag-type modules never import it.
 """
 
 from __future__ import annotations
 
 from profiles.icc.binary import ProfileError
-from profiles.icc.build import build_display_profile, matrix_chad_Bradford
+from profiles.icc.build import (
+    build_display_profile,
+    build_lut_display_profile,
+    matrix_chad_Bradford,
+)
 from profiles.icc.curves import Curve, ParametricCurve, TabulatedCurve, effective_gamma
 from profiles.icc.profile import (
     D50_XYZ,
@@ -33,6 +38,7 @@ __all__ = [
     "TabulatedCurve",
     "TagEntry",
     "build_display_profile",
+    "build_lut_display_profile",
     "compute_profile_id",
     "effective_gamma",
     "matrix_chad_Bradford",

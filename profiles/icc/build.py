@@ -1,4 +1,4 @@
-"""Build a matrix/TRC display profile from a display model's numbers."""
+"""Build display profiles from a display model's numbers: matrix/TRC, or LUT with a fallback."""
 
 from __future__ import annotations
 
@@ -10,9 +10,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from profiles.icc.binary import ProfileError
 from profiles.icc.curves import Curve, ParametricCurve, TabulatedCurve
+from profiles.icc.lut import LutAToB, LutBToA, lut16_from_lut
 from profiles.icc.profile import D50_XYZ, PCS_ILLUMINANT_XYZ, ICCProfile
 
-__all__ = ["DEFAULT_COPYRIGHT", "build_display_profile", "matrix_chad_Bradford"]
+__all__ = [
+    "DEFAULT_COPYRIGHT",
+    "build_display_profile",
+    "build_lut_display_profile",
+    "matrix_chad_Bradford",
+]
 
 DEFAULT_COPYRIGHT = "No copyright claimed. Created with tristim."
 
@@ -185,3 +191,66 @@ def build_display_profile(
         created=created,
         tags=tags,
     )
+
+
+def build_lut_display_profile(
+    *,
+    a2b: LutAToB,
+    b2a: LutBToA,
+    colorants_XYZ: ArrayLike,
+    white_XYZ: ArrayLike,
+    curves: Sequence[Curve],
+    luminance_cd_m2: float,
+    description: str,
+    copyright: str | None = None,
+    version: int = 4,
+    created: _dt.datetime | None = None,
+) -> ICCProfile:
+    """Build an RGB LUT display profile (``mntr``, PCS XYZ) with a matrix/TRC fallback.
+
+    Parameters
+    ----------
+    a2b
+        Device RGB [0, 1] → PCS XYZ (normalised, :data:`~profiles.icc.lut.PCS_XYZ_SCALE`; D50,
+        relative: the display white at D50, Y = 1); written as ``A2B0`` and
+        ``A2B1``.
+    b2a
+        PCS XYZ (normalised) → device RGB [0, 1]; written as ``B2A0`` and
+        ``B2A1``.
+    colorants_XYZ, white_XYZ, curves, luminance_cd_m2, description, copyright, version, created
+        The matrix/TRC part, as for :func:`build_display_profile`
+        (colorants relative to the white and not yet adapted, white Y = 1).
+
+    Returns
+    -------
+    ICCProfile
+        The matrix/TRC tags (``desc``, ``cprt``, ``wtpt``, ``chad``,
+        ``rXYZ``…``bTRC``, ``lumi``) and ``A2B0``, ``A2B1``, ``B2A0``,
+        ``B2A1``: ``mAB``/``mBA`` in v4, ``mft2`` (same tables) in v2. The
+        intent-0 and intent-1 tags are byte-identical and share one element.
+
+    Raises
+    ------
+    ProfileError
+        On malformed inputs (see ``build_display_profile``), or LUTs that are
+        not 3-in 3-out.
+    """
+    for name, lut, kind in (("a2b", a2b, LutAToB), ("b2a", b2a, LutBToA)):
+        if not isinstance(lut, kind):
+            raise ProfileError(f"{name} must be a {kind.__name__}, got {type(lut).__name__}")
+        if (lut.input_channels, lut.output_channels) != (3, 3):
+            raise ProfileError(f"{name} must be 3-in 3-out")
+    profile = build_display_profile(
+        colorants_XYZ=colorants_XYZ,
+        white_XYZ=white_XYZ,
+        curves=curves,
+        luminance_cd_m2=luminance_cd_m2,
+        description=description,
+        copyright=DEFAULT_COPYRIGHT if copyright is None else copyright,
+        version=version,
+        created=created,
+    )
+    forward: object = a2b if version == 4 else lut16_from_lut(a2b)
+    inverse: object = b2a if version == 4 else lut16_from_lut(b2a)
+    profile.tags.update({"A2B0": forward, "A2B1": forward, "B2A0": inverse, "B2A1": inverse})
+    return profile

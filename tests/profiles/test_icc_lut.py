@@ -18,6 +18,7 @@ import pytest
 
 from profiles import lcms
 from profiles.icc.binary import ProfileError
+from profiles.icc.build import build_lut_display_profile
 from profiles.icc.curves import ParametricCurve, TabulatedCurve
 from profiles.icc.lut import (
     CLUT,
@@ -27,7 +28,6 @@ from profiles.icc.lut import (
     LutBToA,
     PCS_encoded_to_XYZ,
     XYZ_to_PCS_encoded,
-    build_lut_display_profile,
     lut16_from_lut,
     tetrahedral_weights,
 )
