@@ -45,7 +45,7 @@ class AdaptiveRecorder:
     rereads: int = 0
 
     def __call__(self, RGB: NDArray[np.float64], role: str) -> NDArray[np.float64]:
-        from calib.latency import order_for_settling
+        from calib.timing.order import order_for_settling
 
         RGB = np.asarray(RGB, dtype=np.float64)
         ids = [str(self.count + i + 1) for i in range(len(RGB))]

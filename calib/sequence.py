@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.errors import CalibError
-from calib.settle import LuminanceGuess, SettleModel
+from calib.timing.settle import LuminanceGuess, SettleModel
 from drivers.base import Clock, Colorimeter, PatternGenerator, Reading
 
 __all__ = ["MeasuredPatch", "Runner"]
@@ -44,7 +44,7 @@ class Runner:
         Wait after each patch change before reading, s (when there is no ``settle_model``).
     settle_model
         Size each wait from the jump instead: from the patch last read to the next, as
-        :class:`calib.settle.LuminanceGuess` guesses it from the white and black read so
+        :class:`calib.timing.settle.LuminanceGuess` guesses it from the white and black read so
         far (the worst jump until both are read).
     on_reading
         Called with each :class:`MeasuredPatch` as it arrives (the journal).

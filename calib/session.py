@@ -198,7 +198,7 @@ def open_devices(
     real meter reads what ``resolve``, ``pgenerator``, ``window`` or ``manual`` shows
     (``auto``: resolve with ``--listen``, pgenerator with ``--connect``, else manual).
     When the settings ask for it (no ``--settle``, not resuming) and the generator is
-    automatic, the settle time is measured here (:func:`calib.latency.measure_latency`)
+    automatic, the settle time is measured here (:func:`calib.timing.latency.measure_latency`)
     and stored in the settings, so the journal records it.
     """
     pattern = _pattern_for(settings)
@@ -324,7 +324,7 @@ def _discover_pgenerator() -> str:
 
 
 def _measure_settle(settings: CalibrateSettings, devices: Devices, pattern: str) -> None:
-    from calib.latency import LatencyError, measure_latency
+    from calib.timing.latency import LatencyError, measure_latency
 
     # People see this (the CLI shows INFO) when a real meter takes the time; the built-in
     # simulator measures in simulated time, instantly, so it stays quiet.
@@ -484,7 +484,7 @@ def measure(
     runner = _runner_for(settings, devices, on_reading=record)
     order = None
     if runner.settle_model is not None:
-        from calib.latency import measuring_order
+        from calib.timing.order import measuring_order
 
         order = measuring_order(plan.RGB, plan.roles)
     for patch in done.values():
@@ -531,7 +531,7 @@ def measure(
             )
             plan = grown
             if order is not None:
-                from calib.latency import measuring_order
+                from calib.timing.order import measuring_order
 
                 order = measuring_order(plan.RGB, plan.roles)
         journal.finish()
@@ -583,7 +583,7 @@ def _runner_for(
 ) -> Runner:
     settle_model = None
     if settings.settle_model is not None:
-        from calib.settle import SettleModel
+        from calib.timing.settle import SettleModel
 
         settle_model = SettleModel.from_dict(settings.settle_model)
     return Runner(

@@ -172,7 +172,7 @@ def device_options(function=None, *, run_options: bool = True):
             saved = []
             for name in (
                 "drivers.generators",
-                "calib.latency",
+                "calib.timing.latency",
                 "calib.session",
                 "calib.adaptive",
                 "calib.adaptive_run",

@@ -64,7 +64,7 @@ def command(
     same way when no --settle is given).
     """
     from calib.errors import CalibError
-    from calib.latency import format_latency, measure_latency
+    from calib.timing.latency import format_latency, measure_latency
     from calib.session import CalibrateSettings, open_devices
 
     options["bit_depth"] = int(options["bit_depth"])

@@ -10,13 +10,13 @@ import sys
 import numpy as np
 import pytest
 
-from calib.latency import (
+from calib.session import CalibrateSettings, open_devices
+from calib.timing.latency import (
     LatencyError,
     format_latency,
     measure_latency,
-    order_for_settling,
 )
-from calib.session import CalibrateSettings, open_devices
+from calib.timing.order import order_for_settling
 from drivers.base import Reading
 from drivers.sim import SimulatedPatternGenerator, make_simulation
 

@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from calib.latency import measure_latency, measuring_order, order_for_settling
 from calib.patches import PlanSpec, make_plan
 from calib.sequence import Runner
 from calib.session import CalibrateSettings, measure
-from calib.settle import LuminanceGuess, SettleModel, mean_step_response
+from calib.timing.latency import measure_latency
+from calib.timing.order import measuring_order, order_for_settling
+from calib.timing.settle import LuminanceGuess, SettleModel, mean_step_response
 from drivers.sim import make_simulation
 from profiles.argyll import read_ti3
 

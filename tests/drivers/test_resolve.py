@@ -356,7 +356,7 @@ def test_show_after_close_and_bad_values_raise_driver_errors() -> None:
         "drivers.generators.pgenerator",
         "drivers.generators.window",
         "drivers.sim.serve",
-        "calib.latency",
+        "calib.timing.latency",
     ],
 )
 def test_docstring_examples_of_the_generators(module: str) -> None:

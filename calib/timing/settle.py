@@ -9,13 +9,14 @@ getting brighter, one for getting darker). What is left of a jump ΔY after wait
 
 (zero extra wait when the jump is already that small). A jump from white to black needs
 several times the wait of a step between two greys; ordering the patches so that big jumps
-are rare (:func:`calib.latency.order_for_settling`) then saves most of the waiting.
+are rare (:func:`calib.timing.order.order_for_settling`) then saves most of the waiting.
 
-:func:`fit_response` finds *d* and *τ* from the readings :func:`calib.latency.measure_latency`
-takes while the light changes. A meter reading is the mean over its own integration, so a
-reading of 0.2 s resolves a time constant of 20 ms only loosely; the fit keeps every (d, τ)
-the readings allow (χ² within 9 of its minimum, about three standard deviations) and takes the
-largest of each, so the waits are upper bounds, as the measured settle time is.
+:func:`fit_response` finds *d* and *τ* from the readings that
+:func:`calib.timing.latency.measure_latency` takes while the light changes. A meter reading
+is the mean over its own integration, so a reading of 0.2 s resolves a time constant of 20
+ms only loosely; the fit keeps every (d, τ) the readings allow (χ² within 9 of its minimum,
+about three standard deviations) and takes the largest of each, so the waits are upper
+bounds, as the measured settle time is.
 """
 
 from __future__ import annotations
