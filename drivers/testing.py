@@ -92,6 +92,7 @@ class ScriptedPort:
         self.sent: list[bytes] = []
         self.discarded = b""
         self._open = True
+        self._late: list[tuple[float, bytes]] = []
 
     # -- the pyserial surface a Transport uses ----------------------------------------------
 
@@ -114,7 +115,17 @@ class ScriptedPort:
     def in_waiting(self) -> int:
         """Get the number of reply bytes readable now."""
         self._check_open()
+        self._deliver_late()
         return len(self._rx)
+
+    def arrive_at(self, time_s: float, data: bytes) -> None:
+        """Make ``data`` readable once the clock reaches ``time_s`` (a late reply)."""
+        self._late.append((float(time_s), bytes(data)))
+        self._late.sort(key=lambda item: item[0])
+
+    def _deliver_late(self) -> None:
+        while self._late and self._late[0][0] <= self.clock.monotonic():
+            self._rx += self._late.pop(0)[1]
 
     def _check_open(self) -> None:
         if not self._open:
@@ -152,6 +163,7 @@ class ScriptedPort:
     def read(self, size: int = 1) -> bytes:
         """Return up to ``size`` readable bytes; with none, advance the clock a timeout."""
         self._check_open()
+        self._deliver_late()
         if self._rx:
             chunk = bytes(self._rx[:size])
             del self._rx[:size]
@@ -183,8 +195,9 @@ class ScriptedPort:
             problems.append(f"exchanges not played: {list(self._script)!r}")
         if self._unmatched:
             problems.append(f"incomplete command sent: {self._unmatched!r}")
-        if self._rx:
-            problems.append(f"reply bytes never read: {bytes(self._rx)!r}")
+        if self._rx or self._late:
+            unread = bytes(self._rx) + b"".join(data for _, data in self._late)
+            problems.append(f"reply bytes never read: {unread!r}")
         if problems:
             raise AssertionError("; ".join(problems))
 

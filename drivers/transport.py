@@ -23,6 +23,7 @@ from drivers.base import Clock, Closing, DriverError, InstrumentTimeout, Protoco
 
 __all__ = [
     "POLL_S",
+    "NoReply",
     "PortDisconnected",
     "PortError",
     "SerialPortLike",
@@ -60,6 +61,15 @@ class TruncatedReply(ProtocolError):
     def __init__(self, message: str, data: bytes) -> None:
         super().__init__(message)
         self.data = data
+
+
+class NoReply(InstrumentTimeout):
+    """Nothing at all arrived before the deadline (the reply may have been lost).
+
+    Drivers send the command once more after this (see
+    :meth:`drivers.colorimeters.common.SerialColorimeter._transact`); a reply that started
+    but did not finish is a :class:`TruncatedReply` instead.
+    """
 
 
 class SerialPortLike(Protocol):
@@ -334,9 +344,9 @@ class Transport(Closing):
     def _unread(self, data: bytes) -> None:
         self._pending = data + self._pending
 
-    def no_reply_error(self, timeout_s: float, what: str = "") -> InstrumentTimeout:
+    def no_reply_error(self, timeout_s: float, what: str = "") -> NoReply:
         """Return the error for "nothing arrived within ``timeout_s``" (``what``: context)."""
-        return InstrumentTimeout(
+        return NoReply(
             f"no reply from {self.device} on {self.name} within {format_seconds(timeout_s)} s"
             f"{what}: check that it is switched on and connected to this port"
         )

@@ -1,5 +1,5 @@
 """What every serial colorimeter driver shares: ownership of the port, the context
-manager, and the one-resynchronisation-then-fail rule for garbled replies."""
+manager, and the one-retry-then-fail rule for garbled, truncated and lost replies."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 
 from drivers.base import Clock, Closing, Reading
 from drivers.colorimeters.errors import GarbledReply
-from drivers.transport import SerialPortLike, Transport, TruncatedReply
+from drivers.transport import NoReply, SerialPortLike, Transport, TruncatedReply
 
 __all__ = ["SerialColorimeter"]
 
@@ -97,13 +97,29 @@ class SerialColorimeter(Closing):
     def _where(self) -> str:
         return f"{self._transport.device} on {self._transport.name}"
 
-    def _transact(self, command: bytes, receive: Callable[[], T], *, label: str) -> T:
+    def _transact(
+        self,
+        command: bytes,
+        receive: Callable[[], T],
+        *,
+        label: str,
+        resend: bool = True,
+    ) -> T:
         """Flush stale input, send ``command``, and return ``receive()``.
 
-        A garbled or truncated reply (:class:`GarbledReply`, :class:`TruncatedReply`)
-        triggers one resynchronisation (drain until quiet, send again); a second one
-        raises :class:`GarbledReply` naming both. Timeouts and instrument errors pass
-        through unchanged.
+        One failed attempt is repaired by sending ``command`` once more:
+
+        * a garbled or truncated reply (:class:`GarbledReply`, :class:`TruncatedReply`)
+          triggers one resynchronisation (drain until quiet, send again);
+        * no reply at all (:class:`~drivers.transport.NoReply`, a reply lost on the way)
+          drains the line the same way (a late reply is swallowed, not taken for the
+          answer to the next command) and sends the command again, unless ``resend`` is
+          false (where silence is an ordinary answer, as while probing baud rates).
+
+        A second failure of either kind raises: :class:`GarbledReply` naming both, or the
+        second :class:`~drivers.transport.NoReply` unchanged ("no reply from ... within
+        ... s"). Instrument errors and other timeouts (an ``<ACK>`` without its ``<BEL>``)
+        pass through at once.
         """
         first: Exception | None = None
         for _attempt in range(2):
@@ -113,14 +129,24 @@ class SerialColorimeter(Closing):
                 return receive()
             except (GarbledReply, TruncatedReply) as exc:
                 if first is not None:
-                    raw = getattr(exc, "raw", None) or getattr(exc, "data", b"")
+                    raw = bytes(getattr(exc, "raw", None) or getattr(exc, "data", b"") or b"")
+                    again = (
+                        "after sending it again (the first got no reply)"
+                        if isinstance(first, NoReply)
+                        else "again after resynchronising"
+                    )
                     raise GarbledReply(
-                        f"{self._where()} sent a garbled reply to {label!r} again after "
-                        f"resynchronising ({exc}); check the cable, the port and that no "
-                        "other program uses it",
+                        f"{self._where()} sent a garbled reply to {label!r} {again} "
+                        f"({exc}); check the cable, the port and that no other program uses it",
                         raw,
                     ) from exc
                 first = exc
                 log.info("%s: %s; resynchronising and retrying %r", self._where(), exc, label)
-                self._transport.drain(self.resync_quiet_s)
+            except NoReply as exc:
+                if first is not None or not resend:
+                    raise
+                first = exc
+                reason = str(exc).partition(": check")[0]
+                log.info("%s; sending %r once more", reason, label)
+            self._transport.drain(self.resync_quiet_s)
         raise AssertionError("unreachable")  # pragma: no cover

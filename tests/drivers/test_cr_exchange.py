@@ -116,8 +116,41 @@ def test_malformed_xyz_value_is_retried() -> None:
         assert cr.measure().XYZ_cd_m2 == (1.737, 1.685, 1.830)
 
 
+def test_a_dropped_reply_to_m_is_asked_for_once_more() -> None:
+    """Issue 12 item 5: a lost ``M`` reply costs its timeout and one resend."""
+    port = ScriptedPort([*START, (b"M\n", None), *MEASURE])
+    with CR(port, clock=port.clock) as cr:
+        start = port.clock.monotonic()
+        assert cr.measure().XYZ_cd_m2 == (1.737, 1.685, 1.830)
+        assert port.clock.monotonic() - start == pytest.approx(10.5 + 0.1, abs=0.05)
+    assert port.sent.count(b"M\n") == 2
+    port.assert_done()
+
+
+def test_a_dropped_reply_to_rm_xyz_is_asked_for_once_more() -> None:
+    script = [*START, MEASURE[0], (b"RM XYZ\n", None), *MEASURE[1:]]
+    with expected_exchange(CR, script) as cr:
+        assert cr.measure().XYZ_cd_m2 == (1.737, 1.685, 1.830)
+
+
+def test_a_late_line_is_drained_before_the_resend() -> None:
+    port = ScriptedPort([*START, (b"M\n", None), *MEASURE])
+    with CR(port, clock=port.clock) as cr:
+        port.arrive_at(port.clock.monotonic() + 10.55, b"OK:0:M:No errors\r\n")
+        assert cr.measure().XYZ_cd_m2 == (1.737, 1.685, 1.830)
+    port.assert_done()
+
+
+def test_no_reply_to_m_or_its_resend() -> None:
+    port = ScriptedPort([*START, (b"M\n", None), (b"M\n", None)], name="/dev/ttyACM0")
+    with CR(port, clock=port.clock) as cr, pytest.raises(InstrumentTimeout) as info:
+        cr.measure()
+    assert str(info.value).startswith("no reply from CR-100 on /dev/ttyACM0 within 10.5 s to 'M'")
+    port.assert_done()
+
+
 def test_no_reply_message() -> None:
-    port = ScriptedPort([(b"RC ID\n", None)], name="/dev/ttyACM0")
+    port = ScriptedPort([(b"RC ID\n", None), (b"RC ID\n", None)], name="/dev/ttyACM0")
     with pytest.raises(InstrumentTimeout) as info:
         CR(port, clock=port.clock)
     assert str(info.value).startswith(
@@ -127,7 +160,7 @@ def test_no_reply_message() -> None:
 
 
 def test_measurement_timeout_is_the_model_s() -> None:
-    port = ScriptedPort([*START, (b"M\n", None)])
+    port = ScriptedPort([*START, (b"M\n", None), (b"M\n", None)])
     with (
         CR(port, clock=port.clock) as cr,
         pytest.raises(InstrumentTimeout, match=r"within 10.5 s to 'M'"),
@@ -137,6 +170,7 @@ def test_measurement_timeout_is_the_model_s() -> None:
         START[0],
         (b"RC Model\n", b"OK:0:RC Model:CR-250\r\n"),
         START[2],
+        (b"M\n", None),
         (b"M\n", None),
     ]
     port = ScriptedPort(spectro)

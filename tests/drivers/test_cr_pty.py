@@ -86,7 +86,9 @@ def test_against_the_simulated_display() -> None:
 
 
 FAULTS = [
-    ("drop", InstrumentTimeout, START + ["M"]),
+    ("drop", None, START + ["M"] + READ),  # one lost reply: sent once more
+    ("drop#1x2", InstrumentTimeout, START + ["M", "M"]),
+    ("drop@RM XYZ", None, START + ["M", "RM XYZ", "RM XYZ", "RM Exposure"]),
     ("truncate", None, START + ["M"] + READ),
     ("garbage", None, START + ["M"] + READ),
     ("garbage#1x2", GarbledReply, START + ["M", "M"]),
@@ -95,10 +97,11 @@ FAULTS = [
     ("error=-306", TooBrightError, START + ["M"]),
     ("error=-303", UnstableLightError, START + ["M"]),
     ("error=-331", HardwareError, START + ["M"]),
-    ("stall", InstrumentTimeout, START + ["M"]),
+    ("stall", InstrumentTimeout, START + ["M", "M"]),
     ("stall=0.1", None, START + READ),
     ("disconnect", PortDisconnected, START + ["M"]),
-    ("drop@RC ID", InstrumentTimeout, ["RC ID"]),
+    ("drop@RC ID", None, ["RC ID", *START, *READ]),
+    ("drop@RC ID#1x2", InstrumentTimeout, ["RC ID", "RC ID"]),
     ("truncate@RC Model", None, ["RC ID", "RC Model", *START[1:], *READ]),
     ("garbage@RM XYZ", None, START + ["M", "RM XYZ", "RM XYZ", "RM Exposure"]),
     ("error=-500@RM Exposure", None, START + READ),

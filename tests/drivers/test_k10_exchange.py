@@ -129,30 +129,76 @@ def test_truncated_reply_is_retried() -> None:
         assert round(k10.measure().XYZ_cd_m2[2], 3) == 38.582
 
 
-def test_no_reply_to_a_reading() -> None:
-    script = [*START, (b"N5\r", None)]
+def test_a_dropped_reading_is_asked_for_once_more(caplog: pytest.LogCaptureFixture) -> None:
+    """Issue 12 item 5: one lost reply costs a timeout and a resend, not the run."""
+    port = ScriptedPort([*START, (b"N5\r", None), (b"N5\r", N5_VECTOR)], name="/dev/ttyUSB0")
+    with caplog.at_level(logging.INFO), K10(port, clock=port.clock) as k10:
+        start = port.clock.monotonic()
+        reading = k10.measure()
+        waited = port.clock.monotonic() - start
+    port.assert_done()
+    assert [round(v, 3) for v in reading.XYZ_cd_m2] == [46.676, 51.338, 38.582]
+    assert port.sent[-2:] == [b"N5\r", b"N5\r"]
+    # the 2.0 s timeout, then the line must stay quiet for 0.1 s before the resend
+    assert waited == pytest.approx(2.1, abs=0.05)
+    assert "no reply from K-10-A on /dev/ttyUSB0 within 2.0 s to 'N5'; sending 'N5' once more" in (
+        caplog.text
+    )
+
+
+def test_no_reply_to_a_reading_or_its_resend() -> None:
+    script = [*START, (b"N5\r", None), (b"N5\r", None)]
     with (
         expected_exchange(K10, script, port_name="/dev/ttyUSB0") as k10,
         pytest.raises(InstrumentTimeout) as info,
     ):
         k10.measure()
     assert str(info.value).startswith("no reply from K-10-A on /dev/ttyUSB0 within 2.0 s to 'N5'")
+    assert "\n" not in str(info.value)
+
+
+def test_a_late_reply_is_drained_before_the_resend() -> None:
+    """A reply that comes after the timeout is swallowed, not read as the next answer."""
+    late = codec.encode_measurement((1.0, 1.0, 1.0), (2, 1, 1), "0")
+    port = ScriptedPort([*START, (b"N5\r", None), (b"N5\r", N5_VECTOR)])
+    with K10(port, clock=port.clock, averaging=False) as k10:
+        port.arrive_at(port.clock.monotonic() + 2.05, late)
+        reading = k10.measure()
+    port.assert_done()
+    assert round(reading.XYZ_cd_m2[1], 3) == 51.338
+
+
+def test_garbage_after_a_dropped_reply_is_a_clear_error() -> None:
+    garbled = b"N6" + N5_VECTOR[2:]
+    script = [*START, (b"N5\r", None), (b"N5\r", garbled)]
+    with expected_exchange(K10, script) as k10, pytest.raises(GarbledReply) as info:
+        k10.measure()
+    assert "after sending it again (the first got no reply)" in str(info.value)
+
+
+def test_no_reply_after_garbage_is_a_timeout() -> None:
+    garbled = b"N6" + N5_VECTOR[2:]
+    script = [*START, (b"N5\r", garbled), (b"N5\r", None)]
+    with expected_exchange(K10, script) as k10, pytest.raises(InstrumentTimeout, match="'N5'"):
+        k10.measure()
 
 
 def test_no_reply_at_all_closes_the_port() -> None:
-    port = ScriptedPort([(b"P0\r", None)], name="/dev/ttyUSB0")
+    port = ScriptedPort([(b"P0\r", None), (b"P0\r", None)], name="/dev/ttyUSB0")
     with pytest.raises(InstrumentTimeout, match=r"no reply from K-10 on /dev/ttyUSB0 within 1.0 s"):
         K10(port, clock=port.clock)
     assert not port.is_open
+    port.assert_done()
 
 
 def test_timeout_option_applies_to_every_command() -> None:
-    port = ScriptedPort([*START, (b"N5\r", None)])
+    port = ScriptedPort([*START, (b"N5\r", None), (b"N5\r", None)])
     with K10(port, clock=port.clock, timeout_s=0.3) as k10:
         start = port.clock.monotonic()
         with pytest.raises(InstrumentTimeout, match=r"within 0.3 s"):
             k10.measure()
-        assert port.clock.monotonic() - start == pytest.approx(0.3, abs=0.05)
+        # two timeouts and the quiet 0.1 s between them
+        assert port.clock.monotonic() - start == pytest.approx(0.7, abs=0.05)
 
 
 @pytest.mark.parametrize(
@@ -233,6 +279,6 @@ def test_short_and_missing_replies_to_lights_and_range() -> None:
 
 
 def test_missing_reply_to_j8_is_an_error() -> None:
-    port = ScriptedPort([START[0], START[1], (b"J8\r", None)])
+    port = ScriptedPort([START[0], START[1], (b"J8\r", None), (b"J8\r", None)])
     with pytest.raises(InstrumentTimeout, match="to 'J8'"):
         K10(port, clock=port.clock)

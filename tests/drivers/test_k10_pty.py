@@ -82,7 +82,10 @@ def test_against_the_simulated_display() -> None:
 
 # fault, expected exception (None: the driver recovers), requests the server saw
 FAULTS = [
-    ("drop", InstrumentTimeout, ["P0", "L0", "J8", "N5"]),
+    ("drop", None, ["P0", "L0", "J8", "N5", "N5"]),  # one lost reply: sent once more
+    ("drop#1x2", InstrumentTimeout, ["P0", "L0", "J8", "N5", "N5"]),
+    ("drop@J8", None, ["P0", "L0", "J8", "J8", "N5"]),
+    ("drop@L0", None, ["P0", "L0", "J8", "N5"]),  # its reply is optional: no resend
     ("truncate", None, ["P0", "L0", "J8", "N5", "N5"]),
     ("truncate=14", None, ["P0", "L0", "J8", "N5", "N5"]),
     ("garbage", None, ["P0", "L0", "J8", "N5", "N5"]),
@@ -92,10 +95,11 @@ FAULTS = [
     ("error=u#1x2", None, ["P0", "L0", "J8", "N5", "N5", "N5"]),
     ("error=v#1+", TooBrightError, ["P0", "L0", "J8"] + ["N5"] * 5),
     ("error=u#1+", TooDarkError, ["P0", "L0", "J8"] + ["N5"] * 5),
-    ("stall", InstrumentTimeout, ["P0", "L0", "J8", "N5"]),
+    ("stall", InstrumentTimeout, ["P0", "L0", "J8", "N5", "N5"]),
     ("stall=0.1", None, ["P0", "L0", "J8", "N5"]),
     ("disconnect", PortDisconnected, ["P0", "L0", "J8", "N5"]),
-    ("drop@P0", InstrumentTimeout, ["P0"]),
+    ("drop@P0", None, ["P0", "P0", "L0", "J8", "N5"]),
+    ("drop@P0#1x2", InstrumentTimeout, ["P0", "P0"]),
     ("truncate@P0", None, ["P0", "P0", "L0", "J8", "N5"]),
     ("garbage@any#1+", GarbledReply, ["P0", "P0"]),
     ("garbage@L0", None, ["P0", "L0", "L0", "J8", "N5"]),

@@ -55,6 +55,14 @@ def test_no_answer_at_any_baud_rate() -> None:
     assert not port.is_open
 
 
+def test_given_baud_rate_resends_a_dropped_idn() -> None:
+    """Probing several rates takes silence as "not this rate"; at one rate it is a loss."""
+    port = ScriptedPort([(b"*idn?\r", None), *START])
+    with Specbos(port, clock=port.clock, baudrate=115200) as specbos:
+        assert specbos.model == "1211"
+    port.assert_done()
+
+
 def test_given_baud_rate_is_the_only_one_tried() -> None:
     port = ScriptedPort([*START])
     with Specbos(port, clock=port.clock, baudrate=115200):
@@ -166,8 +174,44 @@ def test_missing_bel_is_a_measurement_timeout() -> None:
     assert "accepted '*init' but did not finish the measurement within 19.6 s" in str(info.value)
 
 
+def test_a_dropped_init_is_sent_once_more() -> None:
+    """Issue 12 item 5: neither ``<ACK>`` nor ``<BEL>`` came: one resend of ``*init``."""
+    port = ScriptedPort([*START, (b"*init\r", None), INIT, FETCH])
+    with Specbos(port, clock=port.clock) as specbos:
+        start = port.clock.monotonic()
+        assert specbos.measure().XYZ_cd_m2 == (46.676, 51.338, 38.582)
+        assert port.clock.monotonic() - start == pytest.approx(2.0 + 0.1, abs=0.05)
+    assert port.sent.count(b"*init\r") == 2
+    port.assert_done()
+
+
+def test_a_late_bel_is_drained_before_the_resend() -> None:
+    """A ``<BEL>`` of the lost exchange that arrives after the timeout is swallowed, so
+    it cannot end the resent ``*init`` early."""
+    port = ScriptedPort([*START, (b"*init\r", None), INIT, FETCH])
+    with Specbos(port, clock=port.clock) as specbos:
+        port.arrive_at(port.clock.monotonic() + 2.05, ACK + BEL)
+        assert specbos.measure().XYZ_cd_m2 == (46.676, 51.338, 38.582)
+    port.assert_done()
+
+
+def test_a_dropped_fetch_is_sent_once_more() -> None:
+    script = [*START, INIT, (b"*fetch:XYZ\r", None), FETCH]
+    with expected_exchange(Specbos, script) as specbos:
+        assert specbos.measure().XYZ_cd_m2 == (46.676, 51.338, 38.582)
+
+
+def test_missing_bel_is_not_resent() -> None:
+    """``<ACK>`` came, so the command arrived: no resend (the script allows none)."""
+    with (
+        expected_exchange(Specbos, [*START, (b"*init\r", ACK)]) as specbos,
+        pytest.raises(InstrumentTimeout, match="accepted"),
+    ):
+        specbos.measure()
+
+
 def test_missing_ack_is_no_reply() -> None:
-    script = [*START, (b"*init\r", None)]
+    script = [*START, (b"*init\r", None), (b"*init\r", None)]
     with (
         expected_exchange(Specbos, script, port_name="/dev/ttyUSB0") as specbos,
         pytest.raises(InstrumentTimeout, match=r"no reply from specbos 1211 on /dev/ttyUSB0"),

@@ -72,7 +72,9 @@ def test_against_the_simulated_display() -> None:
 
 
 FAULTS = [
-    ("drop", InstrumentTimeout, START + ["*init"]),
+    ("drop", None, START + ["*init"] + READ),  # neither ACK nor BEL: sent once more
+    ("drop#1x2", InstrumentTimeout, START + ["*init", "*init"]),
+    ("drop@*fetch:XYZ", None, START + READ + ["*fetch:xyz"]),
     ("truncate", InstrumentTimeout, START + ["*init"]),  # ACK without BEL
     ("truncate@*fetch:XYZ", None, START + READ + ["*fetch:xyz"]),
     ("garbage", None, START + ["*init"] + READ),
@@ -85,7 +87,7 @@ FAULTS = [
         None,
         START + READ + ["*stat:err?", "*fetch:photometric", "*fetch:chromxy"],
     ),
-    ("stall", InstrumentTimeout, START + ["*init"]),
+    ("stall", InstrumentTimeout, START + ["*init", "*init"]),
     ("stall=0.1", None, START + READ),
     ("disconnect", PortDisconnected, START + ["*init"]),
     ("drop@*idn?", None, ["*idn?"] + START + READ),  # answered at the second baud rate

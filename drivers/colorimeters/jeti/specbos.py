@@ -136,16 +136,24 @@ class Specbos(SerialColorimeter):
             raise GarbledReply(f"unexpected byte {byte!r}{what} (expected ACK/BEL/NAK)", byte)
 
     def _query(
-        self, command: str, parse: Callable[[bytes], Any], timeout_s: float | None = None
+        self,
+        command: str,
+        parse: Callable[[bytes], Any],
+        timeout_s: float | None = None,
+        *,
+        resend: bool = True,
     ) -> Any:
-        """Send a query; return ``parse(line)``; a ``<NAK>`` raises the instrument error."""
+        """Send a query; return ``parse(line)``; a ``<NAK>`` raises the instrument error.
+
+        ``resend=False``: silence is an answer (no second try after a timeout).
+        """
         timeout = self._timeout() if timeout_s is None else timeout_s
 
         def receive() -> Any:
             line = self._read_line(command, timeout)
             return _NAK if line == codec.NAK else parse(line)
 
-        value = self._transact(codec.encode_command(command), receive, label=command)
+        value = self._transact(codec.encode_command(command), receive, label=command, resend=resend)
         if value is _NAK:
             raise self._instrument_error(command)
         return value
@@ -220,7 +228,10 @@ class Specbos(SerialColorimeter):
             if len(self._bauds) > 1 or getattr(self._transport.port, "baudrate", baud) != baud:
                 self._transport.set_baudrate(baud)
             try:
-                model = self._query("*idn?", codec.decode_idn, timeout)
+                # Silence at one of several baud rates means "not this rate": no resend.
+                model = self._query(
+                    "*idn?", codec.decode_idn, timeout, resend=len(self._bauds) == 1
+                )
             except (InstrumentTimeout, GarbledReply, TruncatedReply, CommandRejected) as exc:
                 log.debug("%s: no specbos at %d baud (%s)", self._where(), baud, exc)
                 failures.append(exc)
@@ -241,7 +252,9 @@ class Specbos(SerialColorimeter):
 
     def _optional(self, command: str, parse: Callable[[bytes], Any]) -> Any:
         try:
-            return self._query(command, parse, min(self._timeout(), OPTIONAL_TIMEOUT_S))
+            return self._query(
+                command, parse, min(self._timeout(), OPTIONAL_TIMEOUT_S), resend=False
+            )
         except (InstrumentTimeout, GarbledReply, TruncatedReply, MeterError) as exc:
             log.debug("%s: %s unavailable (%s)", self._where(), command, exc)
             return None
