@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from calib.errors import CalibError
 from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
-from calib.model.checks import ADDITIVITY_TOLERANCE, mixing_errors
+from calib.model.checks import ADDITIVITY_TOLERANCE, is_additive, worst_mixing_error
 from calib.model.matrix import reference_white
 from calib.verify import model_delta_E, select_model
 
@@ -43,7 +43,6 @@ __all__ = [
     "AdaptiveSpec",
     "AdaptiveStep",
     "ReadingCheck",
-    "additivity",
     "measure_adaptively",
     "start_set",
 ]
@@ -145,15 +144,6 @@ def start_set(seed: int = 0, mixes: int = 8) -> NDArray[np.float64]:
     halves = [[0.5, 0, 0], [0, 0.5, 0], [0, 0, 0.5]]
     sobol = qmc.Sobol(d=3, scramble=True, seed=20_000 + seed).random(max(mixes, 1))[:mixes]
     return np.vstack([np.array(corners + greys + halves, dtype=np.float64), sobol])
-
-
-def additivity(RGB: NDArray[np.float64], XYZ_cd_m2: NDArray[np.float64]) -> float | None:
-    """Return the largest additivity failure among white and the secondaries, or ``None``.
-
-    See :func:`calib.model.checks.mixing_errors`; ``None`` without black and the primaries.
-    """
-    errors = mixing_errors(RGB, XYZ_cd_m2)
-    return max(errors.values()) if errors else None
 
 
 @dataclass(frozen=True)
@@ -279,8 +269,8 @@ def measure_adaptively(
     start = start_set(spec.seed)
     RGB = start
     XYZ = np.asarray(measure(start, "fit"), dtype=np.float64)
-    error = additivity(RGB, XYZ)
-    additive = error is None or error <= ADDITIVITY_TOLERANCE
+    error = worst_mixing_error(RGB, XYZ)
+    additive = is_additive(RGB, XYZ)
     if model != "auto":
         candidates: tuple[str, ...] = (model,)
     else:

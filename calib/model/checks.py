@@ -12,7 +12,7 @@ import warnings
 import numpy as np
 from numpy.typing import ArrayLike
 
-from calib.model.matrix import FitWarning
+from calib.errors import FitWarning
 
 __all__ = [
     "ADDITIVITY_TOLERANCE",
@@ -22,12 +22,14 @@ __all__ = [
     "NonAdditiveWarning",
     "NonMonotoneWarning",
     "additivity_error",
-    "mixing_errors",
     "check_readings",
+    "is_additive",
+    "mixing_errors",
+    "worst_mixing_error",
 ]
 
-#: Relative difference between white and the sum of the primaries (black
-#: removed) above which a display is called non-additive.
+#: Relative difference between a mix (white or a secondary) and the sum of its
+#: primaries (black removed) above which a display is called non-additive.
 ADDITIVITY_TOLERANCE = 0.03
 
 #: Condition number of the primaries' matrix above which they count as nearly
@@ -83,6 +85,44 @@ def mixing_errors(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> dict[tuple[int, int, 
             total = sum(primaries[c] - black for c in channels)
             errors[mix] = float(np.linalg.norm(span - total) / max(np.linalg.norm(span), 1e-12))
     return errors
+
+
+def _worst_mix(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> tuple[tuple[int, int, int], float] | None:
+    errors = mixing_errors(RGB, XYZ_cd_m2)
+    if not errors:
+        return None
+    mix = max(errors, key=errors.__getitem__)  # the first of equals: white before the secondaries
+    return mix, errors[mix]
+
+
+def worst_mixing_error(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> float | None:
+    """Return the largest of :func:`mixing_errors` (white and the secondaries measured), or None.
+
+    None when black or a full primary, or every mix, was not measured. This is the one
+    additivity figure: the fit, the checks, ``auto`` and the plans all decide on it
+    (through :func:`is_additive`).
+
+    Examples
+    --------
+    >>> RGB = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [1, 1, 0]]
+    >>> XYZ = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [0.5, 0.5, 0]]
+    >>> worst_mixing_error(RGB, XYZ)  # white adds up, yellow is half its parts
+    1.0
+    >>> worst_mixing_error(RGB[:4], XYZ[:4]) is None
+    True
+    """
+    worst = _worst_mix(RGB, XYZ_cd_m2)
+    return None if worst is None else worst[1]
+
+
+def is_additive(RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, unknown: bool = True) -> bool:
+    """Return whether white and the secondaries measured are the sums of their primaries.
+
+    Additive when :func:`worst_mixing_error` is at most :data:`ADDITIVITY_TOLERANCE`;
+    ``unknown`` when the readings cannot tell (no black, a primary or any mix).
+    """
+    error = worst_mixing_error(RGB, XYZ_cd_m2)
+    return unknown if error is None else error <= ADDITIVITY_TOLERANCE
 
 
 def additivity_error(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> float | None:

@@ -14,13 +14,13 @@ import pytest
 from calib.adaptive import (
     AdaptiveSpec,
     ReadingCheck,
-    additivity,
     measure_adaptively,
     start_set,
 )
 from calib.adaptive_run import SUSPECT_SUFFIX
 from calib.errors import CalibError
 from calib.model import fit_display_model
+from calib.model.checks import is_additive, worst_mixing_error
 from calib.pipeline import fit_readings
 from calib.sequence import Runner
 from calib.session import CalibrateSettings, Devices, measure, run_calibration
@@ -62,10 +62,11 @@ def test_start_set_holds_what_the_additivity_check_and_the_curves_need() -> None
 def test_additivity_check_tells_additive_displays_from_the_rest(preset: str, adds: bool) -> None:
     display = SimulatedDisplay(preset)
     RGB = start_set()
-    error = additivity(RGB, display.XYZ_cd_m2(RGB))
+    error = worst_mixing_error(RGB, display.XYZ_cd_m2(RGB))
     assert (error < 0.03) is adds, error
-    assert additivity(RGB[1:], display.XYZ_cd_m2(RGB[1:])) is not None  # secondaries still
-    assert additivity(RGB[2:], display.XYZ_cd_m2(RGB[2:])) is None  # no black
+    assert is_additive(RGB, display.XYZ_cd_m2(RGB)) is adds
+    assert worst_mixing_error(RGB[1:], display.XYZ_cd_m2(RGB[1:])) is not None  # secondaries
+    assert worst_mixing_error(RGB[2:], display.XYZ_cd_m2(RGB[2:])) is None  # no black
 
 
 def test_an_additive_display_stops_at_the_target_after_a_few_dozen_patches() -> None:
