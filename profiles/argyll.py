@@ -26,6 +26,8 @@ https://www.argyllcms.com/doc/File_Formats.html
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import io
 import os
 import time
@@ -45,6 +47,7 @@ from profiles.cgats import (
     read_cgats,
     write_cgats,
 )
+from profiles.errors import FileInUseError
 
 __all__ = [
     "Ti1",
@@ -54,6 +57,7 @@ __all__ = [
     "read_ti3",
     "write_ti3",
     "Ti3Journal",
+    "lock_path",
     "Cal",
     "read_cal",
     "write_cal",
@@ -728,6 +732,59 @@ def _fsync_directory(path: Path) -> None:
         os.close(fd)
 
 
+def lock_path(path: str | os.PathLike[str]) -> Path:
+    """Return the file beside a journal that names the PID holding it (``<journal>.lock``)."""
+    path = Path(path)
+    return path.with_name(path.name + ".lock")
+
+
+def _lock(handle: io.FileIO, path: Path) -> None:
+    """Take the journal's advisory lock (``flock``, exclusive, not waiting) and record
+    this process's PID beside it.
+
+    Raises
+    ------
+    FileInUseError
+        Another open of the journal holds the lock; the message names its PID.
+    """
+    try:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = _lock_holder(path)
+        who = f"PID {holder}" if holder is not None else "another process"
+        raise FileInUseError(
+            f"{path} is in use by {who}: another run is writing this journal; wait for it "
+            "to finish or stop it"
+        ) from None
+    with contextlib.suppress(OSError):  # the PID is for messages only; the flock is the lock
+        lock_path(path).write_text(f"{os.getpid()}\n", encoding="ascii")
+
+
+def _lock_holder(path: Path) -> int | None:
+    try:
+        text = lock_path(path).read_text(encoding="ascii").strip()
+    except (OSError, UnicodeDecodeError):
+        return None
+    return int(text) if text.isdigit() else None
+
+
+def _unlock(path: Path) -> None:
+    """Remove the PID file if it is this process's (the flock goes with the handle)."""
+    if _lock_holder(path) == os.getpid():
+        with contextlib.suppress(OSError):
+            lock_path(path).unlink()
+
+
+def _open_appending(path: Path, flags: int) -> io.FileIO:
+    """Open ``path`` unbuffered with ``O_APPEND`` added to ``flags`` (``os.open`` flags)."""
+    fd = os.open(path, flags | os.O_APPEND | getattr(os, "O_CLOEXEC", 0), 0o666)
+    try:
+        return io.FileIO(fd, "r+" if flags & os.O_RDWR else "w", closefd=True)
+    except BaseException:
+        os.close(fd)
+        raise
+
+
 class Ti3Journal:
     """An append-only ``.ti3`` that keeps every reading through a crash.
 
@@ -740,6 +797,15 @@ class Ti3Journal:
     ``.ti3`` (``LUMINANCE_XYZ_CDM2``, ``NUMBER_OF_SETS``, ``END_DATA``);
     :meth:`close` alone leaves it open-ended, and the context manager only
     closes. Use the class methods; the constructor is internal.
+
+    One writer at a time: a journal holds an advisory lock (``flock``, exclusive) on
+    its file from :meth:`create` or :meth:`open_existing` until :meth:`close` or
+    :meth:`finish`, and writes its PID to ``<journal>.lock`` beside it (removed on
+    close; a stale one after a crash is simply overwritten, since the kernel drops the
+    lock with the process). A second open of the same journal, in this process or
+    another, raises :class:`~profiles.errors.FileInUseError` (*"run.ti3 is in use by
+    PID 4242: ..."*) before it reads or changes anything. Lines are written with
+    ``O_APPEND``.
 
     Examples
     --------
@@ -784,6 +850,8 @@ class Ti3Journal:
         ------
         FileExistsError
             ``path`` exists.
+        FileInUseError
+            Another open of it holds its lock (it was created a moment ago).
         ValueError
             Bad keywords.
         """
@@ -795,13 +863,19 @@ class Ti3Journal:
             header = format_cgats_header(CGATSTable("CTI3", keywords, list(TI3_FIELDS)))
         except CGATSError as error:
             raise ValueError(error.reason) from None
-        handle = open(path, "xb", buffering=0)  # noqa: SIM115 - owned by the journal
+        handle = _open_appending(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL)
+        try:
+            _lock(handle, path)
+        except BaseException:
+            handle.close()
+            raise
         try:
             cls._write_all(handle, header.encode("utf-8"))
             os.fsync(handle.fileno())
             _fsync_directory(path)
         except BaseException:
             handle.close()
+            _unlock(path)
             raise
         return cls(path, handle, 0)
 
@@ -811,11 +885,30 @@ class Ti3Journal:
 
         Raises
         ------
+        FileInUseError
+            Another open of the journal holds its lock (another run writes it).
         CGATSError
             The file is not an unfinished journal (malformed, normalised, or
             already finished with ``END_DATA``).
         """
         path = Path(path)
+        handle = _open_appending(path, os.O_RDWR)
+        try:
+            _lock(handle, path)
+        except BaseException:
+            handle.close()
+            raise
+        try:
+            count = cls._prepare_existing(path, handle)
+        except BaseException:
+            handle.close()
+            _unlock(path)
+            raise
+        return cls(path, handle, count)
+
+    @classmethod
+    def _prepare_existing(cls, path: Path, handle: io.FileIO) -> int:
+        """Check a locked journal, cut a partial last line; return its reading count."""
         journal = read_ti3(path, allow_incomplete=True)
         tables = read_cgats(path, allow_incomplete=True)
         if journal.normalized:
@@ -830,19 +923,13 @@ class Ti3Journal:
             )
         raw = path.read_bytes()
         keep = len(raw.rstrip(b"\x00"))
-        handle = open(path, "r+b", buffering=0)  # noqa: SIM115 - owned by the journal
-        try:
-            if journal.dropped_lines or keep < len(raw):
-                keep = raw.rfind(b"\n", 0, keep) + 1
-                handle.truncate(keep)
-            handle.seek(keep)
-            if keep and raw[keep - 1 : keep] not in (b"\n", b"\r"):
-                cls._write_all(handle, b"\n")
-            os.fsync(handle.fileno())
-        except BaseException:
-            handle.close()
-            raise
-        return cls(path, handle, len(journal.sample_ids))
+        if journal.dropped_lines or keep < len(raw):
+            keep = raw.rfind(b"\n", 0, keep) + 1
+            handle.truncate(keep)
+        if keep and raw[keep - 1 : keep] not in (b"\n", b"\r"):
+            cls._write_all(handle, b"\n")
+        os.fsync(handle.fileno())
+        return len(journal.sample_ids)
 
     @staticmethod
     def _write_all(handle: io.FileIO, data: bytes) -> None:
@@ -906,23 +993,27 @@ class Ti3Journal:
             raise ValueError(f"{self._path}: journal is closed")
         if self._count == 0:
             raise ValueError(f"{self._path}: journal holds no readings to finish")
-        self.close()
-        table = read_cgats(self._path, allow_incomplete=True)[0]
-        journal = read_ti3(self._path, allow_incomplete=True)
-        white = _white_XYZ(journal.RGB, journal.XYZ_cd_m2)
-        keywords: dict[str, str] = {}
-        for name, value in table.keywords.items():
-            if name == "NORMALIZED_TO_Y_100" and white[1] > 0.0:
-                keywords["LUMINANCE_XYZ_CDM2"] = " ".join(_real(v) for v in white)
-            keywords[name] = value
-        table = CGATSTable(table.file_type, keywords, table.fields, table.rows)
-        return write_cgats(self._path, [table])
+        try:  # still holding the lock, so no other run opens the journal meanwhile
+            table = read_cgats(self._path, allow_incomplete=True)[0]
+            journal = read_ti3(self._path, allow_incomplete=True)
+            white = _white_XYZ(journal.RGB, journal.XYZ_cd_m2)
+            keywords: dict[str, str] = {}
+            for name, value in table.keywords.items():
+                if name == "NORMALIZED_TO_Y_100" and white[1] > 0.0:
+                    keywords["LUMINANCE_XYZ_CDM2"] = " ".join(_real(v) for v in white)
+                keywords[name] = value
+            table = CGATSTable(table.file_type, keywords, table.fields, table.rows)
+            return write_cgats(self._path, [table])
+        finally:
+            self.close()
 
     def close(self) -> None:
-        """Close the journal without finishing it (it stays resumable); idempotent."""
+        """Close the journal without finishing it (it stays resumable) and release its
+        lock; idempotent."""
         if self._handle is not None:
             handle, self._handle = self._handle, None
             handle.close()
+            _unlock(self._path)
 
     def __enter__(self) -> Ti3Journal:
         return self
