@@ -1,11 +1,12 @@
-"""Contracts every meter and pattern generator meets, and the driver error tree."""
+"""Contracts every meter and pattern generator meets, the driver error tree, and ``resolve``."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import importlib
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import TracebackType
-from typing import Protocol, Self, runtime_checkable
+from typing import Any, Protocol, Self, runtime_checkable
 
 __all__ = [
     "Closing",
@@ -17,6 +18,8 @@ __all__ = [
     "PatternGenerator",
     "ProtocolError",
     "Reading",
+    "resolve",
+    "resolve_entry",
 ]
 
 
@@ -134,3 +137,39 @@ class InstrumentTimeout(DriverError):
 
 class InstrumentError(DriverError):
     """The instrument reported an error of its own (e.g. too dark for range)."""
+
+
+def resolve(target: str) -> Any:
+    """Return the object a ``"module:attr"`` reference names, importing the module.
+
+    The registries (:data:`drivers.registry.COLORIMETERS`,
+    :data:`drivers.generators.registry.GENERATORS`) hold such references, so naming the
+    drivers imports none of them.
+
+    Examples
+    --------
+    >>> resolve("drivers.clock:SystemClock").__name__
+    'SystemClock'
+    """
+    module_name, sep, attr = target.partition(":")
+    if not sep or not module_name or not attr:
+        raise ValueError(f"a reference must be 'module:attr', got {target!r}")
+    return getattr(importlib.import_module(module_name), attr)
+
+
+def resolve_entry(
+    registry: Mapping[str, str], name: str, *, what: str, error: type[Exception]
+) -> Any:
+    """Return the object ``registry[name]`` names (see :func:`resolve`).
+
+    Raises
+    ------
+    Exception
+        ``error`` for a name not in ``registry``, listing the valid ones.
+    """
+    try:
+        target = registry[name]
+    except (KeyError, TypeError):
+        valid = ", ".join(sorted(registry))
+        raise error(f"unknown {what} {name!r}: choose one of {valid}") from None
+    return resolve(target)

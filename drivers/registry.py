@@ -1,42 +1,61 @@
-"""Colorimeter registry: an explicit dict of names to driver classes, and one opener."""
+"""Colorimeter registry: an explicit dict of names to drivers, and one opener.
+
+The driver modules (and pyserial) are imported only when a meter is opened or probed, so
+naming them (``calib calibrate --help``) costs nothing.
+"""
 
 from __future__ import annotations
 
 import inspect
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from drivers.base import Colorimeter
-from drivers.colorimeters import CR, K10, Specbos
+from drivers.base import Colorimeter, resolve_entry
 from drivers.colorimeters.errors import OptionError
-from drivers.transport import SerialPortLike
 
-__all__ = ["COLORIMETERS", "UnknownMeter", "driver_options", "open_colorimeter"]
+if TYPE_CHECKING:
+    from drivers.transport import SerialPortLike
 
-#: Meter name (as on the command line) -> driver class.
-COLORIMETERS: dict[str, type] = {"k10": K10, "cr": CR, "specbos": Specbos}
+__all__ = [
+    "COLORIMETERS",
+    "UnknownMeter",
+    "colorimeter_class",
+    "driver_options",
+    "open_colorimeter",
+]
+
+#: Meter name (as on the command line) -> ``"module:class"`` of its driver.
+COLORIMETERS: dict[str, str] = {
+    "k10": "drivers.colorimeters.klein:K10",
+    "cr": "drivers.colorimeters.cr:CR",
+    "specbos": "drivers.colorimeters.jeti:Specbos",
+}
 
 
 class UnknownMeter(OptionError):
     """The meter name is not in :data:`COLORIMETERS`."""
 
 
+def colorimeter_class(name: str) -> type:
+    """Return the driver class of the meter ``name`` (importing its module).
+
+    Raises
+    ------
+    UnknownMeter
+        For a name not in :data:`COLORIMETERS`, listing the valid ones.
+    """
+    cls: type = resolve_entry(COLORIMETERS, name, what="meter", error=UnknownMeter)
+    return cls
+
+
 def driver_options(name: str) -> tuple[str, ...]:
     """Return the keyword options the driver ``name`` accepts (besides ``timeout_s``)."""
-    cls = _driver(name)
-    parameters = inspect.signature(cls.__init__).parameters.values()
+    cls = colorimeter_class(name)
+    parameters = inspect.signature(cls).parameters.values()
     return tuple(
         p.name
         for p in parameters
         if p.kind is inspect.Parameter.KEYWORD_ONLY and p.name not in ("timeout_s", "clock")
     )
-
-
-def _driver(name: str) -> type:
-    try:
-        return COLORIMETERS[name]
-    except (KeyError, TypeError):
-        valid = ", ".join(sorted(COLORIMETERS))
-        raise UnknownMeter(f"unknown meter {name!r}: choose one of {valid}") from None
 
 
 def open_colorimeter(
@@ -71,7 +90,7 @@ def open_colorimeter(
         For an unknown name or option (listing the valid ones), a port that cannot be
         opened, or an instrument that does not answer.
     """
-    cls = _driver(name)
+    cls = colorimeter_class(name)
     valid = driver_options(name)
     unknown = sorted(set(options) - set(valid) - {"clock"})
     if unknown:

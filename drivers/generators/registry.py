@@ -7,13 +7,12 @@ missing Tk breaks only ``window``.
 
 from __future__ import annotations
 
-import importlib
 import inspect
 import math
 from collections.abc import Sequence
 from typing import Any
 
-from drivers.base import DriverError, InstrumentTimeout, PatternGenerator
+from drivers.base import DriverError, InstrumentTimeout, PatternGenerator, resolve_entry
 
 __all__ = [
     "GENERATORS",
@@ -68,20 +67,13 @@ def generator_class(name: str) -> type:
     UnknownGenerator
         For a name not in :data:`GENERATORS`, listing the valid ones.
     """
-    try:
-        target = GENERATORS[name]
-    except (KeyError, TypeError):
-        valid = ", ".join(sorted(GENERATORS))
-        raise UnknownGenerator(
-            f"unknown pattern generator {name!r}: choose one of {valid}"
-        ) from None
-    module_name, _, class_name = target.partition(":")
-    return getattr(importlib.import_module(module_name), class_name)
+    cls: type = resolve_entry(GENERATORS, name, what="pattern generator", error=UnknownGenerator)
+    return cls
 
 
 def generator_options(name: str) -> tuple[str, ...]:
     """Return the parameters the generator ``name`` accepts, positional ones first."""
-    parameters = inspect.signature(generator_class(name).__init__).parameters.values()
+    parameters = inspect.signature(generator_class(name)).parameters.values()
     return tuple(
         p.name
         for p in parameters

@@ -7,20 +7,21 @@ measure, fit, calibrate and verify loop runs against a known answer with an inje
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from drivers.base import Clock
-from drivers.clock import SimulatedClock
-from drivers.sim.colorimeter import SimulatedColorimeter
-from drivers.sim.display import (
-    CodeValueClippedWarning,
-    ShownPatch,
-    SimulatedDisplay,
-    as_code_values,
-    quantise_code_values,
-)
-from drivers.sim.generator import SimulatedPatternGenerator
+from drivers.base import Clock, resolve
 from drivers.sim.presets import DISPLAY_PRESETS, TONE_CURVES, DisplayPreset
+
+if TYPE_CHECKING:
+    from drivers.sim.colorimeter import SimulatedColorimeter
+    from drivers.sim.display import (
+        CodeValueClippedWarning,
+        ShownPatch,
+        SimulatedDisplay,
+        as_code_values,
+        quantise_code_values,
+    )
+    from drivers.sim.generator import SimulatedPatternGenerator
 
 __all__ = [
     "DISPLAY_PRESETS",
@@ -35,6 +36,23 @@ __all__ = [
     "make_simulation",
     "quantise_code_values",
 ]
+
+#: Names imported on first use: the presets (:data:`DISPLAY_PRESETS`) import no numpy.
+_LAZY = {
+    "CodeValueClippedWarning": "drivers.sim.display:CodeValueClippedWarning",
+    "ShownPatch": "drivers.sim.display:ShownPatch",
+    "SimulatedColorimeter": "drivers.sim.colorimeter:SimulatedColorimeter",
+    "SimulatedDisplay": "drivers.sim.display:SimulatedDisplay",
+    "SimulatedPatternGenerator": "drivers.sim.generator:SimulatedPatternGenerator",
+    "as_code_values": "drivers.sim.display:as_code_values",
+    "quantise_code_values": "drivers.sim.display:quantise_code_values",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return resolve(_LAZY[name])
 
 
 def make_simulation(
@@ -80,6 +98,11 @@ def make_simulation(
     >>> reading.integration_time_s
     0.2
     """
+    from drivers.clock import SimulatedClock
+    from drivers.sim.colorimeter import SimulatedColorimeter
+    from drivers.sim.display import SimulatedDisplay
+    from drivers.sim.generator import SimulatedPatternGenerator
+
     shared_clock: Clock = clock if clock is not None else SimulatedClock()
     display = SimulatedDisplay(preset, bit_depth=bit_depth, clock=shared_clock, **display_kwargs)
     colorimeter = SimulatedColorimeter(

@@ -11,7 +11,7 @@ import os
 
 import pytest
 
-from drivers.registry import COLORIMETERS, open_colorimeter
+from drivers.registry import COLORIMETERS, colorimeter_class, open_colorimeter
 from drivers.testing import open_fd_count
 
 pytestmark = pytest.mark.hardware
@@ -34,7 +34,7 @@ def test_identity(meter_port: tuple[str, str]) -> None:
     name, port = meter_port
     with open_colorimeter(name, port) as meter:
         assert meter.identity.startswith(IDENTITY_PREFIX[name])
-    assert COLORIMETERS[name].probe(port, timeout_s=2.0) is not None
+    assert colorimeter_class(name).probe(port, timeout_s=2.0) is not None
 
 
 def test_readings(meter_port: tuple[str, str]) -> None:
