@@ -33,6 +33,7 @@ import time
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from drivers.base import Closing
 from drivers.generators.registry import (
@@ -346,8 +347,14 @@ class ResolvePatternGenerator(Closing):
 
     Construction listens on ``listen`` and waits for the first client. :meth:`show` sends
     one message; before each it checks the connection, and a client that has gone (closed,
-    reset) or been replaced by a new connection is noticed there: the generator waits up to
-    ``reconnect_timeout_s`` for one to come back and sends the patch to it.
+    reset) is noticed there: the generator waits up to ``reconnect_timeout_s`` for it to
+    come back and sends the patch to it.
+
+    **One generator per session.** While a client is connected, every other connection is
+    accepted and closed at once, and logged at WARNING naming the peer: a port scan, a
+    second generator or a stray connect cannot take the run over. After the client
+    drops, only a connection from the same host (its IP address) is taken as its
+    reconnect; others are refused the same way while the generator keeps waiting.
 
     Parameters
     ----------
@@ -375,7 +382,9 @@ class ResolvePatternGenerator(Closing):
     client_address
         The connected client's ``(host, port)``, or ``None``.
     connections
-        How many clients have connected so far.
+        How many clients have connected so far (the first and its reconnects).
+    refused
+        How many other connections were refused.
     sent
         Messages sent so far.
 
@@ -422,7 +431,10 @@ class ResolvePatternGenerator(Closing):
         self.bits = bits
         self.client_address: tuple[str, int] | None = None
         self.connections = 0
+        self.refused = 0
         self.sent = 0
+        self._generator_host: str | None = None  # the first client's IP: its reconnects
+        self._refused_hosts: set[str] = set()
         self._client: socket.socket | None = None
         self._closed = False
         host, port = parse_address(listen, default_port=DEFAULT_PORT)
@@ -458,7 +470,7 @@ class ResolvePatternGenerator(Closing):
             if remaining <= 0:
                 raise NoClientError(self._no_client_message(timeout_s, first))
             ready, _, _ = select.select([self._listener], [], [], min(remaining, 0.5))
-            if ready and self._accept():
+            if ready and self._accept(first=first):
                 return
 
     def _no_client_message(self, timeout_s: float, first: bool) -> str:
@@ -477,12 +489,26 @@ class ResolvePatternGenerator(Closing):
             )
         return text
 
-    def _accept(self) -> bool:
+    def _accept(self, *, first: bool) -> bool:
+        """Take a waiting connection as the client; return whether one was taken.
+
+        The first client may come from anywhere; after it, only its host reconnects.
+        """
         try:
             client, peer = self._listener.accept()
         except (BlockingIOError, InterruptedError):
             return False
+        host = _host_of(peer)
+        if not first and self._generator_host is not None and host != self._generator_host:
+            self._refuse(
+                client,
+                peer,
+                f"the generator {self._generator_host} dropped and only it may reconnect",
+            )
+            return False
         self._drop_client()
+        if first:
+            self._generator_host = host
         client.setblocking(True)
         client.settimeout(self.send_timeout_s)
         with contextlib.suppress(OSError):
@@ -533,9 +559,37 @@ class ResolvePatternGenerator(Closing):
             return False
         return not readable or self._client_alive()
 
-    def _newer_client_waiting(self) -> bool:
-        readable, _, _ = select.select([self._listener], [], [], 0)
-        return bool(readable)
+    def _refuse(self, connection: socket.socket, peer: tuple[Any, ...], why: str) -> None:
+        """Close a connection that is not the generator's at once, and say so."""
+        with contextlib.suppress(OSError):
+            connection.close()
+        self.refused += 1
+        host = _host_of(peer)
+        where = format_address((host, int(peer[1])))
+        if host in self._refused_hosts:  # a client that keeps connecting: say it once
+            log.debug("refused another Resolve connection from %s (%d so far)", where, self.refused)
+            return
+        self._refused_hosts.add(host)
+        log.warning(
+            "refused a Resolve connection from %s: %s (one generator per run; "
+            "further connections from %s are refused quietly)",
+            where,
+            why,
+            host,
+        )
+
+    def _refuse_newcomers(self) -> None:
+        """Refuse every connection waiting while the client is connected."""
+        current = format_address(self.client_address or ("?", 0))
+        while True:
+            readable, _, _ = select.select([self._listener], [], [], 0)
+            if not readable:
+                return
+            try:
+                connection, peer = self._listener.accept()
+            except (BlockingIOError, InterruptedError):
+                return
+            self._refuse(connection, peer, f"the generator {current} is connected")
 
     # -- the contract ----------------------------------------------------------------------
 
@@ -577,14 +631,12 @@ class ResolvePatternGenerator(Closing):
             geometry=geometry_for(window_percent),
         )
         for _attempt in range(8):
-            if self._newer_client_waiting():
-                log.info("a new Resolve client is connecting; it replaces the old one")
-                self._accept()
             if not self._client_alive():
                 if self.client_address is not None:
                     log.info("the Resolve client %s dropped", format_address(self.client_address))
                 self._drop_client()
                 self._wait_for_client(self.reconnect_timeout_s, first=False)
+            self._refuse_newcomers()
             assert self._client is not None
             try:
                 self._client.sendall(message)
@@ -623,6 +675,12 @@ class ResolvePatternGenerator(Closing):
         if listener is not None:
             with contextlib.suppress(OSError):
                 listener.close()
+
+
+def _host_of(peer: tuple[Any, ...]) -> str:
+    """Return a peer's IP address, an IPv4-mapped IPv6 one as plain IPv4."""
+    host = str(peer[0])
+    return host[7:] if host.lower().startswith("::ffff:") and "." in host else host
 
 
 def _listen(host: str, port: int) -> socket.socket:

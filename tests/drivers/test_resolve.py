@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import socket
 import struct
 import threading
@@ -206,9 +207,20 @@ def free_port() -> int:
 class RawClient:
     """A minimal Resolve client written here from the protocol, not from our codec."""
 
-    def __init__(self, port: int) -> None:
-        self.sock = socket.create_connection((LOOPBACK, port), timeout=DEADLINE_S)
+    def __init__(self, port: int, *, source: str | None = None) -> None:
+        self.sock = socket.create_connection(
+            (LOOPBACK, port),
+            timeout=DEADLINE_S,
+            source_address=None if source is None else (source, 0),
+        )
         self.buffer = b""
+
+    def closed_by_server(self) -> bool:
+        """Return whether the server closed this connection (EOF or reset), waiting for it."""
+        try:
+            return self.sock.recv(4096) == b""
+        except ConnectionResetError:
+            return True
 
     def read_message(self) -> bytes:
         while len(self.buffer) < 4 or len(self.buffer) < 4 + int.from_bytes(self.buffer[:4]):
@@ -320,15 +332,109 @@ def test_a_client_that_does_not_come_back_ends_the_run() -> None:
         assert time.monotonic() - start < DEADLINE_S
 
 
-def test_a_new_connection_replaces_a_silent_old_one() -> None:
+def test_a_second_client_is_refused_and_the_first_keeps_the_patches(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """Issue 12 item 1: a second connection (a port scan, another generator) is closed at
+    once and logged; it cannot take the run over."""
     port = free_port()
-    generator, old = connected_pair(port, wait_timeout_s=DEADLINE_S)
-    with generator:
-        new = RawClient(port)  # e.g. the generator rebooted without closing
+    generator, first = connected_pair(port, wait_timeout_s=DEADLINE_S)
+    with generator, caplog.at_level(logging.INFO, logger="drivers.generators.resolve"):
+        generator.show((0.1, 0.1, 0.1))
+        assert decode_message(first.read_message()).RGB_codes == (26, 26, 26)
+        intruder = RawClient(port)
+        intruder_address = intruder.sock.getsockname()
         generator.show((1.0, 0.0, 0.0))
-        assert decode_message(new.read_message()).RGB_codes == (255, 0, 0)
-        with pytest.raises(EOFError):
-            old.read_message()
+        assert decode_message(first.read_message()).RGB_codes == (255, 0, 0)
+        assert intruder.closed_by_server()
+        generator.show((0.0, 1.0, 0.0))
+        assert decode_message(first.read_message()).RGB_codes == (0, 255, 0)
+        assert (generator.connections, generator.refused) == (1, 1)
+        assert generator.client_address == first.sock.getsockname()
+    (warning,) = [r for r in caplog.records if r.levelno == logging.WARNING]
+    assert (
+        f"refused a Resolve connection from 127.0.0.1:{intruder_address[1]}: the generator "
+        f"127.0.0.1:{first.sock.getsockname()[1]} is connected"
+    ) in warning.getMessage()
+
+
+def test_a_client_that_keeps_connecting_never_takes_over(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    port = free_port()
+    generator, first = connected_pair(port, wait_timeout_s=DEADLINE_S)
+    stop = threading.Event()
+    attempts: list[bool] = []
+
+    def keep_connecting() -> None:
+        while not stop.is_set():
+            try:
+                intruder = RawClient(port)
+            except OSError:
+                continue
+            with intruder.sock:
+                attempts.append(intruder.closed_by_server())
+
+    thread = threading.Thread(target=keep_connecting)
+    shown = 0
+
+    def show_and_check(RGB: tuple[float, float, float]) -> None:
+        nonlocal shown
+        generator.show(RGB)
+        expected = tuple(round(v * 255) for v in RGB)
+        assert decode_message(first.read_message()).RGB_codes == expected
+        shown += 1
+
+    with generator, caplog.at_level(logging.INFO, logger="drivers.generators.resolve"):
+        thread.start()
+        deadline = time.monotonic() + DEADLINE_S
+        try:
+            while len(attempts) < 5 and time.monotonic() < deadline:
+                show_and_check(((shown % 256) / 255, 0.0, 0.5))
+        finally:
+            stop.set()
+            while thread.is_alive() and time.monotonic() < deadline + DEADLINE_S:
+                show_and_check((0.0, 0.0, 1.0))  # refuses the one still waiting, if any
+                thread.join(0.01)
+        assert len(attempts) >= 5
+        assert generator.connections == 1
+        assert generator.refused >= len(attempts)
+    assert all(attempts)  # every intruder was closed by the server
+    warnings = [r for r in caplog.records if r.levelno == logging.WARNING]
+    assert len(warnings) == 1  # said once, not once per connect
+
+
+def test_after_a_drop_only_the_generator_s_host_may_reconnect(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """While the generator (127.0.0.1) is away, a connection from another host
+    (127.0.0.2, also this machine's loopback) is refused; the generator's return is taken."""
+    port = free_port()
+    generator, first = connected_pair(port, wait_timeout_s=DEADLINE_S)
+    with generator, caplog.at_level(logging.INFO, logger="drivers.generators.resolve"):
+        generator.show((0.1, 0.1, 0.1))
+        first.read_message()
+        first.sock.close()
+        stranger = RawClient(port, source="127.0.0.2")
+        back = RawClient(port)  # the same host: the generator reconnecting
+        generator.show((0.2, 0.2, 0.2))
+        assert decode_message(back.read_message()).RGB_codes == (51, 51, 51)
+        assert stranger.closed_by_server()
+        assert (generator.connections, generator.refused) == (2, 1)
+    assert "refused a Resolve connection from 127.0.0.2:" in caplog.text
+    assert "the generator 127.0.0.1 dropped and only it may reconnect" in caplog.text
+
+
+def test_a_stranger_alone_does_not_end_the_wait_for_the_generator() -> None:
+    port = free_port()
+    generator, first = connected_pair(port, wait_timeout_s=DEADLINE_S, reconnect_timeout_s=0.5)
+    with generator:
+        first.sock.close()
+        stranger = RawClient(port, source="127.0.0.2")
+        with pytest.raises(NoClientError, match="dropped and did not come back"):
+            generator.show((0.5, 0.5, 0.5))
+        assert stranger.closed_by_server()
+        assert generator.connections == 1
 
 
 def test_what_a_client_sends_is_ignored() -> None:
