@@ -16,7 +16,7 @@ def plot_tradeoff(
     points: Sequence[TradeoffPoint], path: str | os.PathLike[str], *, title: str
 ) -> Path:
     """Draw mean ΔE2000 against cost; mark the Pareto front and auto's picks."""
-    from calib.gamut_plot import require_matplotlib
+    from calib.gamut.plot import require_matplotlib
 
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg

@@ -7,9 +7,11 @@ from pathlib import Path
 
 import click
 
+from calib.gamut.references import REFERENCE_COLOURSPACES
+
 __all__ = ["command"]
 
-_REFERENCE_HELP = "srgb, display-p3, adobe-rgb, rec2020, dci-p3"
+_REFERENCE_HELP = ", ".join(REFERENCE_COLOURSPACES)
 
 
 @click.command("gamut")
@@ -41,12 +43,12 @@ def command(profile_path: Path, references: str, as_json: bool, plot_path: Path 
 
     names = parse_references(references)
     if plot_path is not None:
-        from calib.gamut_plot import require_matplotlib
+        from calib.gamut.plot import require_matplotlib
 
         require_matplotlib()
     report = gamut_report(profile_path, names)
     if plot_path is not None:
-        from calib.gamut_plot import plot_gamut_xy
+        from calib.gamut.plot import plot_gamut_xy
 
         plot_gamut_xy(report, plot_path)
         report["plot"] = str(plot_path)

@@ -83,7 +83,7 @@ def test_plot_writes_a_png(tmp_path):
 
 def test_plot_without_matplotlib_is_one_line(monkeypatch, tmp_path):
     from calib.errors import CalibError
-    from calib.gamut_plot import plot_gamut_xy
+    from calib.gamut.plot import plot_gamut_xy
 
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
     with pytest.raises(CalibError) as caught:

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from calib.errors import CalibError
 
@@ -29,12 +30,12 @@ def require_matplotlib() -> None:
         raise CalibError(_MISSING) from None
 
 
-def _spectral_locus_xy() -> np.ndarray:
+def _spectral_locus_xy() -> NDArray[np.float64]:
     import colour
 
     cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
     XYZ = cmfs.values[(cmfs.wavelengths >= 380) & (cmfs.wavelengths <= 700)]
-    return np.asarray(colour.XYZ_to_xy(XYZ))
+    return np.asarray(colour.XYZ_to_xy(XYZ), dtype=np.float64)
 
 
 def plot_gamut_xy(report: dict[str, Any], path: str | os.PathLike[str]) -> Path:

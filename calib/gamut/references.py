@@ -1,0 +1,135 @@
+"""The reference colourspaces a gamut is compared with, in the ICC PCS.
+
+The reference gamuts are built from colour-science's ``RGB_COLOURSPACES``:
+each space's RGB-to-XYZ matrix at its native white, adapted to the ICC D50
+PCS white (0.9642, 1, 0.8249) with Bradford, as an ICC profile of that space
+would store it.
+
+Naming and parsing the references imports no numpy (the command line builds
+its help text and checks ``--vs`` with them); numpy and colour-science are
+imported when a matrix is first asked for.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+from calib.errors import CalibError
+
+if TYPE_CHECKING:
+    import numpy as np
+    from colour.models import RGB_Colourspace
+    from numpy.typing import NDArray
+
+__all__ = [
+    "REFERENCE_COLOURSPACES",
+    "cube_corners",
+    "matrix_reference_RGB_to_PCS",
+    "parse_references",
+    "reference_colourspace",
+    "reference_gamut_XYZ",
+]
+
+#: Reference name (as the command line takes it) -> colour-science ``RGB_COLOURSPACES`` key.
+REFERENCE_COLOURSPACES: dict[str, str] = {
+    "srgb": "sRGB",
+    "display-p3": "Display P3",
+    "adobe-rgb": "Adobe RGB (1998)",
+    "rec2020": "ITU-R BT.2020",
+    "dci-p3": "DCI-P3",
+}
+
+
+def parse_references(references: str | Iterable[str]) -> tuple[str, ...]:
+    """Return reference names as a tuple, validated against :data:`REFERENCE_COLOURSPACES`.
+
+    Parameters
+    ----------
+    references
+        A comma-separated string (``--vs`` text) or an iterable of names; case
+        and surrounding spaces are ignored, and so are empty items.
+
+    Returns
+    -------
+    tuple of str
+        The names, lower case, each once, in the order first given.
+
+    Raises
+    ------
+    CalibError
+        A name is unknown, or no name is given; the one-line message names the
+        unknown ones and the valid ones.
+
+    Examples
+    --------
+    >>> parse_references(" Rec2020, srgb,SRGB")
+    ('rec2020', 'srgb')
+    >>> parse_references("srgb,prophoto")
+    Traceback (most recent call last):
+    ...
+    calib.errors.CalibError: unknown reference space prophoto; valid: srgb, display-p3, \
+adobe-rgb, rec2020, dci-p3
+    """
+    items = references.split(",") if isinstance(references, str) else list(references)
+    names = tuple(str(item).strip().lower() for item in items if str(item).strip())
+    unknown = [name for name in names if name not in REFERENCE_COLOURSPACES]
+    if unknown or not names:
+        shown = ", ".join(unknown) if unknown else repr(references)
+        raise CalibError(
+            f"unknown reference space {shown}; valid: {', '.join(REFERENCE_COLOURSPACES)}"
+        )
+    return tuple(dict.fromkeys(names))
+
+
+def reference_colourspace(name: str) -> RGB_Colourspace:
+    """Return the colour-science colourspace of a reference name."""
+    import colour
+
+    return colour.RGB_COLOURSPACES[REFERENCE_COLOURSPACES[parse_references([name])[0]]]
+
+
+@functools.cache
+def _matrix_reference(name: str) -> NDArray[np.float64]:
+    import colour
+    import numpy as np
+
+    from calib.colorimetry import D50_XYZ
+
+    space = reference_colourspace(name)
+    white_XYZ = colour.xy_to_XYZ(space.whitepoint)
+    RGB_to_XYZ = colour.normalised_primary_matrix(space.primaries, space.whitepoint)
+    adaptation = colour.adaptation.matrix_chromatic_adaptation_VonKries(
+        white_XYZ, D50_XYZ, transform="Bradford"
+    )
+    matrix = np.asarray(adaptation @ RGB_to_XYZ, dtype=np.float64)
+    matrix.setflags(write=False)
+    return matrix
+
+
+def matrix_reference_RGB_to_PCS(name: str) -> NDArray[np.float64]:
+    """Return the 3×3 matrix from a reference space's linear RGB to PCS XYZ (D50).
+
+    The space's normalised primary matrix at its native white, followed by
+    the Bradford adaptation to the ICC D50 white, so that RGB (1, 1, 1) maps
+    to (0.9642, 1, 0.8249).
+
+    Examples
+    --------
+    >>> matrix_reference_RGB_to_PCS("srgb").sum(axis=1).round(4).tolist()
+    [0.9642, 1.0, 0.8249]
+    """
+    return _matrix_reference(parse_references([name])[0]).copy()
+
+
+def cube_corners() -> NDArray[np.float64]:
+    """Return the 8 corners of the RGB cube [0, 1]³, ``(8, 3)``, black first."""
+    import numpy as np
+
+    return np.array(list(np.ndindex(2, 2, 2)), dtype=np.float64)
+
+
+def reference_gamut_XYZ(name: str) -> NDArray[np.float64]:
+    """Return the 8 corners, PCS XYZ (D50, Y = 1), of a reference space's gamut."""
+    return cube_corners() @ matrix_reference_RGB_to_PCS(name).T

@@ -1,0 +1,340 @@
+"""The gamut report of an RGB display profile against reference colourspaces.
+
+The gamut is taken where the ICC puts it and DisplayCAL reports it: in CIE
+L*a*b* of the profile connection space (D50), through the relative
+colorimetric intent. For each reference colourspace the report gives
+
+* **coverage**: the percentage of the reference gamut's L*a*b* volume that
+  the display's gamut contains, ``vol(display ∩ reference) / vol(reference)``;
+* **relative volume**: ``vol(display) / vol(reference)``, in percent;
+* **xy and u′v′ coverage**: the percentage of the area of the reference
+  primaries' triangle that the display primaries' triangle covers, in CIE
+  1931 xy and CIE 1976 u′v′.
+
+Two methods compute the volumes: ``"matrix"``, exact, for matrix/TRC
+profiles (:mod:`calib.gamut.volume`), and ``"mesh"``, for any RGB profile,
+LUT-based ones in particular (:mod:`calib.gamut.mesh`). The profile is read
+through LittleCMS (:mod:`profiles.lcms`).
+
+References
+----------
+ICC.1:2022 (PCS, D50, relative colorimetric intent); CIE 15:2018 (CIELAB,
+u′v′); ArgyllCMS ``iccgamut`` / ``viewgam`` and DisplayCAL's gamut figures
+(compared in ``docs/gamut.md``).
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, TypeAlias
+
+import numpy as np
+from numpy.typing import NDArray
+
+from calib.colorimetry import D50_XYZ
+from calib.errors import CalibError
+from calib.gamut.coverage import triangle_coverage
+from calib.gamut.mesh import (
+    POINTS_PER_EDGE,
+    cube_surface_mesh,
+    volume_Lab_mesh,
+    volume_Lab_mesh_in_polytope,
+)
+from calib.gamut.references import (
+    cube_corners,
+    parse_references,
+    reference_colourspace,
+    reference_gamut_XYZ,
+)
+from calib.gamut.volume import RTOL_EXACT, volume_Lab_polytope, volume_Lab_polytopes_intersection
+
+if TYPE_CHECKING:
+    from profiles.lcms import Profile
+
+__all__ = ["GAMUT_METHODS", "format_gamut_report", "gamut_report"]
+
+#: Volume methods (see the module docstring).
+GAMUT_METHODS: tuple[str, ...] = ("matrix", "mesh")
+
+_LUT_TAGS = ("D2B1", "A2B1", "A2B0")  # what LittleCMS uses for relative colorimetric
+
+_PathOrBytes: TypeAlias = str | os.PathLike[str] | bytes
+
+
+# --------------------------------------------------------------------------- the display
+
+
+def _open(profile_path_or_bytes: _PathOrBytes) -> Profile:
+    from profiles.lcms import LittleCMSNotFoundError, open_profile
+
+    is_bytes = isinstance(profile_path_or_bytes, bytes | bytearray)
+    name = "<bytes>" if is_bytes else str(profile_path_or_bytes)
+    try:
+        profile = open_profile(profile_path_or_bytes)
+    except LittleCMSNotFoundError as exc:
+        raise CalibError(str(exc)) from exc
+    except OSError as exc:
+        raise CalibError(f"{name}: cannot read ({exc.strerror or exc})") from exc
+    if profile.colour_space != "RGB " or profile.device_class not in ("mntr", "spac"):
+        kind = f"colour space {profile.colour_space.strip()!r}, class {profile.device_class!r}"
+        profile.close()
+        raise CalibError(f"{name}: not an RGB display profile ({kind})")
+    return profile
+
+
+def _uses_lut(profile: Profile) -> bool:
+    return any(profile.has_tag(signature) for signature in _LUT_TAGS)
+
+
+def _monotone_channels(profile: Profile) -> bool:
+    """Whether each channel's ramp moves monotonically along its colorant."""
+    from profiles.lcms import transform_RGB_to_XYZ
+
+    ramp = np.linspace(0.0, 1.0, 257)
+    for channel in range(3):
+        RGB = np.zeros((len(ramp), 3))
+        RGB[:, channel] = ramp
+        XYZ = transform_RGB_to_XYZ(profile, RGB)
+        direction = XYZ[-1] - XYZ[0]
+        if np.any(np.diff(XYZ @ direction) < -1e-9 * float(direction @ direction)):
+            return False
+    return True
+
+
+def _adaptation_to_absolute(profile: Profile) -> NDArray[np.float64]:
+    """The matrix from PCS XYZ back to the display's own (absolute) XYZ."""
+    import colour
+
+    chad = profile.read_chromatic_adaptation()
+    if chad is not None:
+        return np.asarray(np.linalg.inv(chad), dtype=np.float64)
+    white = profile.read_XYZ_tag("wtpt")
+    if profile.version < 4 and white is not None and white[1] > 0:
+        return np.asarray(
+            colour.adaptation.matrix_chromatic_adaptation_VonKries(
+                D50_XYZ, white / white[1], transform="Bradford"
+            )
+        )
+    return np.eye(3)
+
+
+@dataclass(frozen=True)
+class _Chromaticities:
+    """The display's white and primaries, CIE 1931 xy, absolute."""
+
+    white_xy: list[float]
+    primaries_xy: NDArray[np.float64]
+    #: Where the primaries come from: ``"colorant tags"`` or ``"A2B primaries minus black"``.
+    source: str
+
+
+def _display_chromaticities(profile: Profile) -> _Chromaticities:
+    import colour
+
+    from profiles.lcms import transform_RGB_to_XYZ
+
+    colorants = profile.read_colorants_XYZ()
+    source = "colorant tags"
+    if colorants is None:
+        XYZ = transform_RGB_to_XYZ(profile, np.vstack([np.zeros(3), np.eye(3)]))
+        colorants = (XYZ[1:] - XYZ[0]).T
+        source = "A2B primaries minus black"
+    to_absolute = _adaptation_to_absolute(profile)
+    primaries_XYZ = (to_absolute @ colorants).T
+    white_XYZ = to_absolute @ D50_XYZ
+    return _Chromaticities(
+        white_xy=np.asarray(colour.XYZ_to_xy(white_XYZ)).tolist(),
+        primaries_xy=np.asarray(colour.XYZ_to_xy(primaries_XYZ)),
+        source=source,
+    )
+
+
+@dataclass(frozen=True)
+class _DisplayGamut:
+    """What the report needs of the display: its gamut, by one method, and its primaries."""
+
+    description: str
+    method: str
+    volume: float
+    chromaticities: _Chromaticities
+    #: The gamut: its corners in PCS XYZ (matrix method), or its surface as
+    #: L*a*b* vertices and triangles (mesh method).
+    gamut: NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.intp]]
+
+    def volume_inside(self, reference_XYZ: NDArray[np.float64], rtol: float) -> float:
+        """Return the L*a*b* volume of the display's gamut inside a reference polytope."""
+        if isinstance(self.gamut, tuple):
+            return volume_Lab_mesh_in_polytope(*self.gamut, reference_XYZ)
+        return volume_Lab_polytopes_intersection(self.gamut, reference_XYZ, rtol)
+
+
+def _measure_display(
+    profile_path_or_bytes: _PathOrBytes, method: str | None, points_per_edge: int, rtol: float
+) -> _DisplayGamut:
+    """Open the profile, choose the method (None: the exact one when it applies), measure."""
+    from profiles.lcms import transform_RGB_to_Lab, transform_RGB_to_XYZ
+
+    with _open(profile_path_or_bytes) as profile:
+        exact_possible = not _uses_lut(profile) and profile.is_matrix_shaper
+        if method == "matrix" and not exact_possible:
+            raise CalibError(f"{profile.name}: the matrix method needs a matrix/TRC profile")
+        if method is None:
+            method = "matrix" if exact_possible and _monotone_channels(profile) else "mesh"
+        description = profile.description
+        chromaticities = _display_chromaticities(profile)
+        if method == "matrix":
+            display_XYZ = transform_RGB_to_XYZ(profile, cube_corners())
+            volume = volume_Lab_polytope(display_XYZ, rtol)
+            return _DisplayGamut(description, method, volume, chromaticities, display_XYZ)
+        RGB, triangles = cube_surface_mesh(points_per_edge)
+        mesh = (transform_RGB_to_Lab(profile, RGB), triangles)
+        if not np.all(np.isfinite(mesh[0])):
+            raise CalibError(f"{profile.name}: LittleCMS gives non-finite L*a*b* on the cube")
+        volume = abs(volume_Lab_mesh(*mesh))
+        return _DisplayGamut(description, method, volume, chromaticities, mesh)
+
+
+# --------------------------------------------------------------------------- the report
+
+
+@functools.cache
+def _reference_volume(name: str, rtol: float) -> float:
+    return volume_Lab_polytope(reference_gamut_XYZ(name), rtol)
+
+
+def _reference_row(name: str, display: _DisplayGamut, rtol: float) -> dict[str, Any]:
+    """Return one reference's entry of the report."""
+    import colour
+
+    space = reference_colourspace(name)
+    reference_volume = _reference_volume(name, rtol)
+    inside = display.volume_inside(reference_gamut_XYZ(name), rtol)
+    primaries = display.chromaticities.primaries_xy
+    reference_primaries = np.asarray(space.primaries, dtype=np.float64)
+    return {
+        "name": name,
+        "title": space.name,
+        "coverage_percent": 100.0 * inside / reference_volume,
+        "relative_volume_percent": 100.0 * display.volume / reference_volume,
+        "xy_coverage_percent": triangle_coverage(primaries, reference_primaries),
+        "upvp_coverage_percent": triangle_coverage(
+            colour.xy_to_Luv_uv(primaries), colour.xy_to_Luv_uv(reference_primaries)
+        ),
+        "volume_cubic_lab": reference_volume,
+        "primaries_xy": reference_primaries.tolist(),
+        "white_xy": np.asarray(space.whitepoint, dtype=np.float64).tolist(),
+    }
+
+
+def gamut_report(
+    profile_path_or_bytes: _PathOrBytes,
+    references: Sequence[str] | str = ("srgb",),
+    *,
+    method: str | None = None,
+    points_per_edge: int = POINTS_PER_EDGE,
+    rtol: float = RTOL_EXACT,
+) -> dict[str, Any]:
+    """Measure a display profile's gamut against reference colourspaces.
+
+    Parameters
+    ----------
+    profile_path_or_bytes
+        An RGB display profile: its path, or its bytes.
+    references
+        Reference names (see :data:`calib.gamut.REFERENCE_COLOURSPACES`), or one
+        comma-separated string.
+    method
+        ``"matrix"`` (exact; matrix/TRC profiles only), ``"mesh"``, or None to
+        choose: matrix when LittleCMS's relative colorimetric transform uses
+        the matrix/TRC tags and the channels are monotone, mesh otherwise.
+    points_per_edge
+        Device-cube sampling of the mesh method.
+    rtol
+        Relative tolerance of the exact method's quadrature.
+
+    Returns
+    -------
+    dict
+        ``{"profile": path or None, "description", "method", "volume_cubic_lab",
+        "volume_relative_to_srgb", "white_xy", "primaries_xy": {"red", "green",
+        "blue"}, "primaries_upvp", "references": [{"name", "title",
+        "coverage_percent", "relative_volume_percent", "xy_coverage_percent",
+        "upvp_coverage_percent", "volume_cubic_lab", "primaries_xy",
+        "white_xy"}, ...]}``. Volumes are in cubic L*a*b* units (D50 PCS,
+        relative colorimetric); percentages in [0, 100] for coverage.
+
+    Raises
+    ------
+    CalibError
+        Unknown reference, unreadable file, not an RGB display profile,
+        ``"matrix"`` asked for a LUT profile, or LittleCMS missing.
+    profiles.lcms.LittleCMSError
+        LittleCMS rejects the profile (a :class:`profiles.errors.FileFormatError`).
+    """
+    import colour
+
+    names = parse_references(references)
+    if method is not None and method not in GAMUT_METHODS:
+        raise CalibError(f"unknown gamut method {method!r}; valid: {', '.join(GAMUT_METHODS)}")
+    display = _measure_display(profile_path_or_bytes, method, points_per_edge, rtol)
+    rows = [_reference_row(name, display, rtol) for name in names]
+    primaries = display.chromaticities.primaries_xy
+    return {
+        "profile": None
+        if isinstance(profile_path_or_bytes, bytes | bytearray)
+        else str(profile_path_or_bytes),
+        "description": display.description,
+        "method": display.method,
+        "intent": "relative colorimetric",
+        "volume_cubic_lab": display.volume,
+        "volume_relative_to_srgb": display.volume / _reference_volume("srgb", rtol),
+        "white_xy": display.chromaticities.white_xy,
+        "primaries_xy": dict(zip(("red", "green", "blue"), primaries.tolist())),
+        "primaries_upvp": dict(
+            zip(("red", "green", "blue"), np.asarray(colour.xy_to_Luv_uv(primaries)).tolist())
+        ),
+        "primaries_source": display.chromaticities.source,
+        "references": rows,
+    }
+
+
+def _group_thousands(value: float) -> str:
+    return f"{value:,.0f}".replace(",", " ")
+
+
+def format_gamut_report(report: dict[str, Any]) -> str:
+    """Return the human-readable text of a :func:`gamut_report` result.
+
+    Coverage is shown with two decimals (as DisplayCAL does), the other
+    percentages with one.
+    """
+    method = {
+        "matrix": "matrix/TRC, exact",
+        "mesh": "device-cube surface through LittleCMS",
+    }.get(report.get("method", ""), str(report.get("method")))
+    title = report.get("description") or report.get("profile") or "profile"
+    lines = [
+        f"Gamut          {title}",
+        f"Method         CIELAB D50, relative colorimetric; {method}",
+        f"Volume         {_group_thousands(report['volume_cubic_lab'])} cubic L*a*b* units "
+        f"({report['volume_relative_to_srgb']:.2f} × sRGB)",
+    ]
+    primaries = report.get("primaries_xy", {})
+    if primaries:
+        text = "  ".join(f"{key} {x:.4f} {y:.4f}" for key, (x, y) in primaries.items())
+        x, y = report["white_xy"]
+        lines.append(f"Primaries xy   {text}  white {x:.4f} {y:.4f}")
+    width = max([len(row["title"]) for row in report["references"]] + [9]) + 2
+    lines.append(
+        f"{'Reference':<{width}}{'coverage':>10}{'volume':>9}{'xy area':>9}{'u′v′ area':>11}"
+    )
+    for row in report["references"]:
+        lines.append(
+            f"{row['title']:<{width}}{row['coverage_percent']:>9.2f}%"
+            f"{row['relative_volume_percent']:>8.1f}%"
+            f"{row['xy_coverage_percent']:>8.1f}%{row['upvp_coverage_percent']:>10.1f}%"
+        )
+    return "\n".join(lines)
