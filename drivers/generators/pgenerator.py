@@ -44,7 +44,9 @@ __all__ = [
     "DISCOVERY_PORT",
     "DISCOVERY_REQUEST",
     "END",
+    "MAX_SCREEN_PX",
     "DiscoveredPGenerator",
+    "ImplausibleResolution",
     "PGeneratorCommandRejected",
     "PGeneratorError",
     "PGeneratorPatch",
@@ -72,6 +74,14 @@ END = b"\x02\r"
 RESOLUTION_FIELD = 100
 #: Reply timeout, s [G3 uses 10 s].
 REPLY_TIMEOUT_S = 10.0
+#: Largest screen side a resolution may give, pixels (a 16K screen is 15360 x 8640).
+MAX_SCREEN_PX = 16384
+#: Longest reply quoted in a message, characters.
+_QUOTE_CHARS = 80
+#: What to check when something accepts the connection and then drops it.
+_LISTENING_HINT = "is a PGenerator listening there, and no other program connected to it?"
+#: The reason of the ``ConnectionResetError`` raised on EOF (the peer closed).
+_CLOSED_BY_PEER = "closed by the PGenerator"
 
 
 class PGeneratorError(GeneratorError):
@@ -80,6 +90,18 @@ class PGeneratorError(GeneratorError):
 
 class PGeneratorCommandRejected(PGeneratorError):
     """The PGenerator answered ``ERR`` (or something unexpected) to a command."""
+
+
+class ImplausibleResolution(PGeneratorError):
+    """A resolution reply parses but names no real screen (0, or above
+    :data:`MAX_SCREEN_PX` pixels a side)."""
+
+
+def _quote(reply: str) -> str:
+    """Return ``repr(reply)``, cut to :data:`_QUOTE_CHARS` characters."""
+    if len(reply) <= _QUOTE_CHARS:
+        return repr(reply)
+    return f"{reply[:_QUOTE_CHARS]!r}... ({len(reply)} characters)"
 
 
 # -- codec -------------------------------------------------------------------------------
@@ -140,6 +162,8 @@ def parse_resolution(reply: str) -> tuple[int, int]:
 
     Raises
     ------
+    ImplausibleResolution
+        For a reply of that form whose sides are 0 or above :data:`MAX_SCREEN_PX`.
     PGeneratorError
         For any other reply.
 
@@ -149,9 +173,21 @@ def parse_resolution(reply: str) -> tuple[int, int]:
     (3840, 2160)
     """
     match = re.fullmatch(r"\s*OK:\s*(\d+)\s*[xX]\s*(\d+)\s*", reply)
-    if match is None or min(int(match[1]), int(match[2])) < 1:
-        raise PGeneratorError(f"expected OK:<width>x<height> to CMD:GET_RESOLUTION, got {reply!r}")
-    return int(match[1]), int(match[2])
+    if match is None:
+        raise PGeneratorError(
+            f"expected OK:<width>x<height> to CMD:GET_RESOLUTION, got {_quote(reply)}"
+        )
+    sides = (match[1].lstrip("0"), match[2].lstrip("0"))
+    if any(len(side) > len(str(MAX_SCREEN_PX)) for side in sides):  # no int() of 5000 digits
+        width = height = 0
+    else:
+        width, height = int(match[1]), int(match[2])
+    if not (1 <= width <= MAX_SCREEN_PX and 1 <= height <= MAX_SCREEN_PX):
+        raise ImplausibleResolution(
+            f"{_quote(reply)} to CMD:GET_RESOLUTION, which is not a real screen size: each "
+            f"side must be 1..{MAX_SCREEN_PX} pixels"
+        )
+    return width, height
 
 
 def window_size_px(window_percent: float, resolution: tuple[int, int]) -> tuple[int, int]:
@@ -391,6 +427,14 @@ class PGeneratorPatternGenerator(Closing):
         ):
             if not (math.isfinite(value) and value > 0):
                 raise GeneratorOptionError(f"{name} must be > 0, got {value!r}")
+        if resolution is not None and not (
+            len(resolution) == 2
+            and all(isinstance(v, int) and 1 <= v <= MAX_SCREEN_PX for v in resolution)
+        ):
+            raise GeneratorOptionError(
+                f"resolution must be (width, height), each 1..{MAX_SCREEN_PX} pixels, "
+                f"got {resolution!r}"
+            )
         self.address = parse_address(host, default_port=DEFAULT_PORT)
         self.timeout_s = float(timeout_s)
         self.connect_timeout_s = float(connect_timeout_s)
@@ -402,10 +446,10 @@ class PGeneratorPatternGenerator(Closing):
         self.sent = 0
         try:
             self._connect()
-            reply = self._exchange("IS_ALIVE")
+            reply = self._handshake("IS_ALIVE")
             if reply.strip().upper() not in ("ALIVE", "OK", "OK:ALIVE"):
                 raise PGeneratorError(
-                    f"{self._where()} answered {reply!r} to IS_ALIVE, not ALIVE: "
+                    f"{self._where()} answered {_quote(reply)} to IS_ALIVE, not ALIVE: "
                     "is that a PGenerator?"
                 )
             if resolution is None:
@@ -427,13 +471,32 @@ class PGeneratorPatternGenerator(Closing):
     def _where(self) -> str:
         return format_address(self.address)
 
+    def _handshake(self, command: str) -> str:
+        """Exchange a session-start command; a connection lost there is a clear error."""
+        try:
+            return self._exchange(command)
+        except OSError as exc:
+            if isinstance(exc, GeneratorError):
+                raise
+            self._disconnect()
+            raise PGeneratorError(
+                f"the PGenerator at {self._where()} {_lost(exc)} before answering {command!r}: "
+                f"{_LISTENING_HINT}"
+            ) from None
+
     def _ask_resolution(self) -> tuple[int, int]:
-        reply = self._exchange("CMD:GET_RESOLUTION")
+        reply = self._handshake("CMD:GET_RESOLUTION")
         try:
             return parse_resolution(reply)
+        except ImplausibleResolution as exc:
+            raise ImplausibleResolution(
+                f"the PGenerator at {self._where()} answered {exc}; check its output settings"
+            ) from None
         except PGeneratorError:
             log.warning(
-                "%s answered %r to CMD:GET_RESOLUTION; assuming 1920x1080", self._where(), reply
+                "%s answered %s to CMD:GET_RESOLUTION; assuming 1920x1080",
+                self._where(),
+                _quote(reply),
             )
             return (1920, 1080)
 
@@ -484,7 +547,7 @@ class PGeneratorPatternGenerator(Closing):
                 continue
             chunk = self._sock.recv(4096)
             if not chunk:
-                raise ConnectionResetError(errno.ECONNRESET, "closed by the PGenerator")
+                raise ConnectionResetError(errno.ECONNRESET, _CLOSED_BY_PEER)
             log.debug("PGenerator %s > %r", self._where(), chunk)
             messages = self._reader.feed(chunk)
             if messages:
@@ -498,7 +561,7 @@ class PGeneratorPatternGenerator(Closing):
         except (ConnectionError, OSError) as exc:
             if isinstance(exc, GeneratorError):
                 raise
-            log.info("the connection to the PGenerator at %s dropped (%s)", self._where(), exc)
+            log.info("the PGenerator at %s %s; connecting again", self._where(), _lost(exc))
             self._disconnect()
         deadline = time.monotonic() + self.reconnect_timeout_s
         while True:
@@ -521,7 +584,8 @@ class PGeneratorPatternGenerator(Closing):
                 raise
             self._disconnect()
             raise GeneratorDisconnected(
-                f"the PGenerator at {self._where()} dropped the connection again ({exc})"
+                f"the PGenerator at {self._where()} {_lost(exc)} again right after connecting "
+                f"again, at {command[:40]!r}: check that no other program is connected to it"
             ) from None
 
     # -- the contract ----------------------------------------------------------------------
@@ -582,7 +646,22 @@ class PGeneratorPatternGenerator(Closing):
         self._disconnect()
 
 
+def _lost(exc: OSError) -> str:
+    """Say what the peer did to the connection, for ``the PGenerator at H:P <this>``."""
+    if isinstance(exc, ConnectionResetError) and exc.strerror == _CLOSED_BY_PEER:
+        return "closed the connection"
+    if exc.errno == errno.ECONNRESET:
+        return "reset the connection"
+    if exc.errno == errno.EPIPE:
+        return "closed the connection"
+    if isinstance(exc, TimeoutError):
+        return "stopped reading"
+    return f"broke the connection ({exc.strerror or exc})"
+
+
 def _connect_reason(exc: OSError) -> str:
+    if exc.errno in (errno.ECONNRESET, errno.ECONNABORTED, errno.EPIPE):
+        return f"it accepted the connection and {_lost(exc)} at once: {_LISTENING_HINT}"
     if exc.errno == errno.ECONNREFUSED:
         return (
             "connection refused (is PGenerator running? its command port is 85; "

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import re
 import socket
+import struct
 import threading
 import time
 from collections.abc import Callable
@@ -22,7 +25,12 @@ from drivers.generators.pgenerator import (
     rectangle_command,
     window_size_px,
 )
-from drivers.generators.registry import GeneratorOptionError, GeneratorTimeout, open_generator
+from drivers.generators.registry import (
+    GeneratorDisconnected,
+    GeneratorOptionError,
+    GeneratorTimeout,
+    open_generator,
+)
 from drivers.sim import SimulatedDisplay
 from drivers.sim.pgenerator_server import SimulatedPGenerator
 
@@ -276,3 +284,165 @@ def test_unknown_commands_get_err_from_the_simulator() -> None:
         while len(replies) < 3:
             replies += reader.feed(sock.recv(4096))
     assert replies == ["OK:192", "ERR", "OK:Alive"]
+
+
+# -- rough edges (issue 12 item 14) ----------------------------------------------------------
+
+
+class ClosingServer:
+    """Accepts connections on 127.0.0.1; ``handle(conn, index)`` serves each, then it closes.
+
+    ``reset=True`` closes with a TCP reset (SO_LINGER 0) instead of a FIN.
+    """
+
+    def __init__(
+        self, handle: Callable[[socket.socket, int], None], *, reset: bool = False
+    ) -> None:
+        self.listener = socket.create_server((LOOPBACK, 0))
+        self.port = self.listener.getsockname()[1]
+        self.handle = handle
+        self.reset = reset
+        self.accepted = 0
+        self.thread = threading.Thread(target=self.run, daemon=True)
+        self.thread.start()
+
+    def run(self) -> None:
+        self.listener.settimeout(DEADLINE_S)
+        while True:
+            try:
+                conn, _ = self.listener.accept()
+            except OSError:
+                return
+            self.accepted += 1
+            with conn:
+                conn.settimeout(DEADLINE_S)
+                with contextlib.suppress(OSError):
+                    self.handle(conn, self.accepted)
+                if self.reset:
+                    conn.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+
+    def close(self) -> None:
+        with contextlib.suppress(OSError):
+            self.listener.shutdown(socket.SHUT_RDWR)  # wakes the blocked accept (Linux)
+        self.listener.close()
+        self.thread.join(DEADLINE_S)
+
+
+def nothing(conn: socket.socket, index: int) -> None:
+    """Accept and close at once (what a busy or foreign server may do)."""
+
+
+def one_line_without_errno(exc: BaseException) -> str:
+    message = str(exc)
+    assert "\n" not in message and "Errno" not in message
+    return message
+
+
+def session_start_error(server: ClosingServer) -> str:
+    """Return the one-line error of starting a session with ``server`` (then closed)."""
+    try:
+        with pytest.raises(PGeneratorError) as info:
+            PGeneratorPatternGenerator((LOOPBACK, server.port), timeout_s=DEADLINE_S)
+    finally:
+        server.close()
+    return one_line_without_errno(info.value)
+
+
+@pytest.mark.parametrize("reset", [False, True], ids=["close", "reset"])
+def test_a_server_that_accepts_and_closes_is_named(reset: bool) -> None:
+    """Whether the client sees it while connecting or at its first command, the error
+    names the host and says what happened."""
+    server = ClosingServer(nothing, reset=reset)
+    message = session_start_error(server)
+    where = f"127.0.0.1:{server.port}"
+    assert re.fullmatch(
+        rf"(the PGenerator at {where} (closed|reset) the connection before answering "
+        rf"'IS_ALIVE'|cannot connect to a PGenerator at {where}: it accepted the connection "
+        r"and (closed|reset) the connection at once): is a PGenerator listening there, and "
+        r"no other program connected to it\?",
+        message,
+    ), message
+
+
+def answer_then_close_at(close_at: bytes) -> Callable[[socket.socket, int], None]:
+    """Serve a PGenerator session on the first connection until ``close_at``; accept and
+    close every later connection at once."""
+
+    def handle(conn: socket.socket, index: int) -> None:
+        if index > 1:
+            return
+        buffer = b""
+        while True:
+            data = conn.recv(4096)
+            if not data:
+                return
+            buffer += data
+            while END in buffer:
+                command, buffer = buffer.split(END, 1)
+                if command.startswith(close_at):
+                    return
+                reply = pgenerator_answers(command)
+                if reply is not None:
+                    conn.sendall(reply + END)
+
+    return handle
+
+
+def test_a_server_that_closes_at_the_resolution_is_named() -> None:
+    server = ClosingServer(answer_then_close_at(b"CMD:GET_RESOLUTION"))
+    message = session_start_error(server)
+    assert f"127.0.0.1:{server.port}" in message
+    assert "the connection before answering 'CMD:GET_RESOLUTION'" in message
+
+
+def test_a_server_that_closes_mid_run_and_on_reconnect_is_named() -> None:
+    server = ClosingServer(answer_then_close_at(b"RGB="))
+    try:
+        with PGeneratorPatternGenerator(
+            (LOOPBACK, server.port), timeout_s=DEADLINE_S, reconnect_timeout_s=DEADLINE_S
+        ) as generator:
+            with pytest.raises(GeneratorDisconnected) as info:
+                generator.show((0.5, 0.5, 0.5))
+            assert server.accepted == 2  # it did connect again once
+    finally:
+        server.close()
+    message = one_line_without_errno(info.value)
+    assert message.startswith(f"the PGenerator at 127.0.0.1:{server.port} ")
+    assert "the connection again right after connecting again" in message
+
+
+@pytest.mark.parametrize(
+    "reply",
+    [b"OK:99999999999x99999999999", b"OK:0x0", b"OK:16385x1080", b"OK:1920x" + b"9" * 40],
+)
+def test_an_absurd_resolution_is_refused_naming_the_host_and_the_reply(reply: bytes) -> None:
+    server = ScriptedServer(
+        lambda c: reply if c == b"CMD:GET_RESOLUTION" else pgenerator_answers(c)
+    )
+    try:
+        with pytest.raises(PGeneratorError) as info:
+            PGeneratorPatternGenerator((LOOPBACK, server.port), timeout_s=DEADLINE_S)
+    finally:
+        server.close()
+    message = one_line_without_errno(info.value)
+    assert message.startswith(
+        f"the PGenerator at 127.0.0.1:{server.port} answered {reply.decode()!r} to "
+        "CMD:GET_RESOLUTION, which is not a real screen size: each side must be 1..16384"
+    )
+
+
+def test_a_reply_of_thousands_of_digits_is_refused_too() -> None:
+    with pytest.raises(PGeneratorError, match=r"not a real screen size") as info:
+        parse_resolution("OK:" + "9" * 5000 + "x1080")
+    assert len(str(info.value)) < 300
+
+
+def test_a_16k_screen_is_a_real_one() -> None:
+    assert parse_resolution("OK:15360x8640") == (15360, 8640)
+    with pytest.raises(PGeneratorError, match="not a real screen size"):
+        parse_resolution("OK:99999999999x99999999999")
+
+
+def test_the_resolution_option_is_checked() -> None:
+    with pytest.raises(GeneratorOptionError, match=r"each 1..16384 pixels"):
+        PGeneratorPatternGenerator((LOOPBACK, 9), resolution=(99999999999, 1080))
