@@ -48,6 +48,10 @@ class Reading:
     warnings: tuple[str, ...] = field(default_factory=tuple)
 
 
+class _Closable(Protocol):
+    def close(self) -> None: ...
+
+
 class Closing:
     """``with`` support for a device or link: entering gives it, leaving closes it.
 
@@ -59,12 +63,12 @@ class Closing:
         return self
 
     def __exit__(
-        self,
+        self: _Closable,
         exc_type: type[BaseException] | None,
         exc: BaseException | None,
         traceback: TracebackType | None,
     ) -> None:
-        self.close()  # type: ignore[attr-defined]
+        self.close()
 
 
 @runtime_checkable

@@ -325,9 +325,10 @@ class Profile:
         The matrix maps linear RGB to PCS XYZ (D50, white Y = 1).
         """
         columns = [self.read_XYZ_tag(signature) for signature in ("rXYZ", "gXYZ", "bXYZ")]
-        if any(column is None for column in columns):
+        present = [column for column in columns if column is not None]
+        if len(present) != len(columns):
             return None
-        return np.column_stack(columns)
+        return np.column_stack(present)
 
     def read_chromatic_adaptation(self) -> NDArray[np.float64] | None:
         """Return the ``chad`` tag as a 3×3 matrix (source white -> D50), or None."""

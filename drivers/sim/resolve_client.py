@@ -141,7 +141,8 @@ class SimulatedResolveClient(BackgroundEndpoint):
         dropped = False
         try:
             while not self._stop.is_set():
-                ready, _, _ = select.select([sock, self._wake_r], [], [])
+                watched: list[socket.socket | int] = [sock, self._wake_r]
+                ready, _, _ = select.select(watched, [], [])
                 if self._wake_r in ready:
                     break
                 try:

@@ -349,8 +349,8 @@ def serve(
             while not stop.is_set() and not served.server.disconnected.is_set():
                 stop.wait(0.2)
         finally:
-            for signum, handler in previous.items():
-                signal.signal(signum, handler)
+            for number, handler in previous.items():
+                signal.signal(number, handler)
         if served.server.error is not None:
             print(f"calib sim serve: server failed: {served.server.error}", file=err, flush=True)
             return 1

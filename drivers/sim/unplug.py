@@ -68,9 +68,9 @@ class GlitchAt:
         factor = self._factors.get(self.count)
         if factor is None:
             return reading
-        XYZ = tuple(factor * v for v in reading.XYZ_cd_m2)
+        X, Y, Z = reading.XYZ_cd_m2
         return Reading(
-            XYZ,  # type: ignore[arg-type]
+            (factor * X, factor * Y, factor * Z),
             reading.timestamp_s,
             reading.integration_time_s,
             reading.instrument,

@@ -149,7 +149,7 @@ class ParametricCurve:
         return np.clip(Y, 0.0, 1.0)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class TabulatedCurve:
     """An ICC ``curveType`` (``curv``): a table, the identity or a pure gamma.
 
@@ -184,8 +184,8 @@ class TabulatedCurve:
     gamma: float | None = None
     _table: NDArray[np.float64] = field(init=False, repr=False, compare=False, hash=False)
 
-    def __post_init__(self) -> None:
-        table = np.asarray(self.values, dtype=np.float64).reshape(-1)
+    def __init__(self, values: ArrayLike = (), gamma: float | None = None) -> None:
+        table = np.asarray(values, dtype=np.float64).reshape(-1)
         if table.size == 1:
             raise ValueError(
                 "a tabulated curve needs 0 or at least 2 entries (one entry means a gamma: "
@@ -199,7 +199,6 @@ class TabulatedCurve:
             )
         codes = np.round(np.clip(table, 0.0, 1.0) * 65535.0)
         table = codes / 65535.0
-        gamma = self.gamma
         if gamma is not None:
             if table.size:
                 raise ValueError("give either values or gamma, not both")

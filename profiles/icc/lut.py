@@ -110,7 +110,7 @@ def tetrahedral_weights(
     if grid_points < 2:
         raise ValueError(f"a CLUT needs at least 2 grid points per axis, got {grid_points}")
     u = np.asarray(u, dtype=np.float64).reshape(-1, 3)
-    bad = np.isnan(u).any(axis=1)
+    bad = np.any(np.isnan(u), axis=1)
     scaled = np.clip(np.where(bad[:, None], 0.0, u), 0.0, 1.0) * (grid_points - 1)
     low = np.minimum(np.floor(scaled).astype(np.intp), grid_points - 2)
     fraction = scaled - low
@@ -234,18 +234,26 @@ def _as_curves(curves: Sequence[Curve], count: int, what: str) -> tuple[Curve, .
     return curves
 
 
+def _tables_among(curves: tuple[Curve, ...]) -> tuple[TabulatedCurve, ...]:
+    """Return the curves that are tables (no gamma, at least 2 entries), in order."""
+    return tuple(
+        c
+        for c in curves
+        if isinstance(c, TabulatedCurve) and c.gamma is None and len(c.values) >= 2
+    )
+
+
 def _as_table_curves(curves: Sequence[Curve], what: str) -> tuple[TabulatedCurve, ...]:
     curves = tuple(curves)
-    if not curves or not all(
-        isinstance(c, TabulatedCurve) and c.gamma is None and len(c.values) >= 2 for c in curves
-    ):
+    tables = _tables_among(curves)
+    if not tables or len(tables) != len(curves):
         raise ProfileError(f"{what} must be tables (TabulatedCurve with at least 2 entries)")
-    sizes = {len(c.values) for c in curves}
+    sizes = {len(c.values) for c in tables}
     if len(sizes) != 1 or not 2 <= sizes.pop() <= LUT16_MAX_TABLE_ENTRIES:
         raise ProfileError(
             f"{what} must all have the same number of entries, 2-{LUT16_MAX_TABLE_ENTRIES}"
         )
-    return curves
+    return tables
 
 
 @dataclass(frozen=True, eq=False)
@@ -337,14 +345,14 @@ class _LutAB:
         object.__setattr__(self, "b_curves", _as_curves(self.b_curves, b_count, "B curves"))
         if (self.matrix is None) != (self.m_curves is None):
             raise ProfileError("the matrix and the M curves come together or not at all")
-        if self.matrix is not None:
+        if self.matrix is not None and self.m_curves is not None:
             if b_count != 3:
                 raise ProfileError("a matrix needs 3 channels on the B side")
             object.__setattr__(self, "matrix", _check_matrix_offset(self.matrix))
             object.__setattr__(self, "m_curves", _as_curves(self.m_curves, 3, "M curves"))
         if (self.clut is None) != (self.a_curves is None):
             raise ProfileError("the CLUT and the A curves come together or not at all")
-        if self.clut is not None:
+        if self.clut is not None and self.a_curves is not None:
             if not isinstance(self.clut, CLUT):
                 raise ProfileError("clut must be a CLUT")
             a_count = len(tuple(self.a_curves))
@@ -458,13 +466,10 @@ def _to_tables(curves: Sequence[Curve]) -> tuple[TabulatedCurve, ...]:
     curves = tuple(curves)
     if all(isinstance(c, TabulatedCurve) and c.is_identity for c in curves):
         return tuple(TabulatedCurve((0.0, 1.0)) for _ in curves)
-    sizes = {len(c.values) for c in curves if isinstance(c, TabulatedCurve) and c.gamma is None}
-    if len(sizes) == 1 and all(
-        isinstance(c, TabulatedCurve) and c.gamma is None and len(c.values) >= 2 for c in curves
-    ):
-        size = sizes.pop()
-        if size <= LUT16_MAX_TABLE_ENTRIES:
-            return tuple(curves)  # type: ignore[arg-type]
+    tables = _tables_among(curves)
+    sizes = {len(c.values) for c in tables}
+    if len(tables) == len(curves) and len(sizes) == 1 and sizes.pop() <= LUT16_MAX_TABLE_ENTRIES:
+        return tables
     return tuple(TabulatedCurve.from_curve(c, LUT16_MAX_TABLE_ENTRIES) for c in curves)
 
 

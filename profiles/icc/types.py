@@ -46,7 +46,12 @@ from profiles.icc.binary import (
     padding_length,
     require,
 )
-from profiles.icc.curves import PARAMETRIC_PARAMETER_COUNTS, ParametricCurve, TabulatedCurve
+from profiles.icc.curves import (
+    PARAMETRIC_PARAMETER_COUNTS,
+    Curve,
+    ParametricCurve,
+    TabulatedCurve,
+)
 from profiles.icc.lut import CLUT, LUT16_MAX_TABLE_ENTRIES, Lut16, LutAToB, LutBToA
 
 __all__ = [
@@ -385,7 +390,7 @@ def write_mft2(value: object) -> bytes:
     return head + tables_in + encode_uInt16_array(clut.codes.reshape(-1)) + tables_out
 
 
-def _read_curve_at(data: bytes, offset: int, what: str) -> tuple[object, int]:
+def _read_curve_at(data: bytes, offset: int, what: str) -> tuple[Curve, int]:
     """Read the ``curv``/``para`` element at ``offset``; return it and its padded size."""
     require(data, offset, 12, what)
     signature = decode_signature(data, offset)
@@ -399,12 +404,13 @@ def _read_curve_at(data: bytes, offset: int, what: str) -> tuple[object, int]:
     else:
         raise ProfileError(f"{what}: expected a 'curv' or 'para' element, found {signature!r}")
     require(data, offset, size, what)
-    reader = read_curv if signature == "curv" else read_para
-    return reader(data[offset : offset + size]), size + padding_length(size)
+    element = data[offset : offset + size]
+    curve: Curve = read_curv(element) if signature == "curv" else read_para(element)
+    return curve, size + padding_length(size)
 
 
-def _read_curve_set(data: bytes, offset: int, count: int, what: str) -> tuple[object, ...]:
-    curves = []
+def _read_curve_set(data: bytes, offset: int, count: int, what: str) -> tuple[Curve, ...]:
+    curves: list[Curve] = []
     for index in range(count):
         curve, size = _read_curve_at(data, offset, f"{what} {index}")
         curves.append(curve)
