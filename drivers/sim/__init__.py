@@ -93,7 +93,7 @@ def make_simulation(
     >>> generator.show((1.0, 1.0, 1.0))
     >>> display.clock.sleep(display.settle_time_s())
     >>> reading = meter.measure()
-    >>> round(reading.XYZ_cd_m2[1] / display.XYZ_cd_m2((1.0, 1.0, 1.0))[1], 2)
+    >>> round(float(reading.XYZ_cd_m2[1] / display.XYZ_cd_m2((1.0, 1.0, 1.0))[1]), 2)
     1.0
     >>> reading.integration_time_s
     0.2

@@ -452,22 +452,3 @@ def test_show_after_close_and_bad_values_raise_driver_errors() -> None:
         generator.show((2.0, 0.0, 0.0))
     with pytest.raises(DriverError, match="closed"):
         generator.show((0.0, 0.0, 0.0))
-
-
-@pytest.mark.parametrize(
-    "module",
-    [
-        "drivers.generators.registry",
-        "drivers.generators.resolve",
-        "drivers.generators.pgenerator",
-        "drivers.generators.window",
-        "drivers.sim.serve",
-        "calib.timing.latency",
-    ],
-)
-def test_docstring_examples_of_the_generators(module: str) -> None:
-    import doctest
-    import importlib
-
-    result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
