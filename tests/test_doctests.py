@@ -33,7 +33,7 @@ def modules_with_examples() -> list[str]:
 
 
 def test_examples_are_found() -> None:
-    assert "profiles.icc.lut" in modules_with_examples()
+    assert {"drivers.base", "profiles.icc.clut"} <= set(modules_with_examples())
 
 
 @pytest.mark.parametrize("module", modules_with_examples())

@@ -224,23 +224,3 @@ def test_scripted_port_time_passes_only_when_waiting() -> None:
     port.timeout = 0.25
     assert port.read(1) == b""
     assert port.clock.monotonic() == pytest.approx(0.25)
-
-
-@pytest.mark.parametrize(
-    "module",
-    [
-        "drivers.colorimeters.klein.codec",
-        "drivers.colorimeters.cr.codec",
-        "drivers.colorimeters.jeti.codec",
-        "drivers.sim.faults",
-        "drivers.sim.pty_server",
-        "drivers.testing",
-        "calib.commands.read",
-    ],
-)
-def test_docstring_examples(module: str) -> None:
-    import doctest
-    import importlib
-
-    result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0

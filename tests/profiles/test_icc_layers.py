@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 TAG_LAYER_MODULES = (
     "profiles.icc.binary",
     "profiles.icc.curves",
+    "profiles.icc.clut",
     "profiles.icc.lut",
     "profiles.icc.types",
     "profiles.icc.tags",

@@ -390,12 +390,3 @@ def test_argyll_reads_and_evaluates_the_v2_profile(lut_profiles, rng):
     theirs = np.array([[float(v) for v in line.split()[:3]] for line in result.stdout.splitlines()])
     ours = PCS_encoded_to_XYZ(a2b.evaluate(RGB))
     assert _dE(ours, theirs).max() < 0.01  # ArgyllCMS interpolates in floating point too
-
-
-def test_docstring_examples():
-    import doctest
-
-    import profiles.icc.lut
-
-    result = doctest.testmod(profiles.icc.lut, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0
