@@ -126,6 +126,32 @@ def build_display_profile(
     v2, ``para`` curves are written as ``curv`` (see
     :func:`profiles.icc.types.write_curv`).
     """
+    colorants, white, luminance = _checked_colorimetry(colorants_XYZ, white_XYZ, luminance_cd_m2)
+    curves = _checked_curves(curves)
+    _check_text(version, description, copyright)
+    chad = matrix_chad_Bradford(white)
+    if not np.all(np.isfinite(chad)):
+        raise ProfileError(f"no chromatic adaptation from white {white.tolist()} to D50")
+    colorants_D50 = chad @ colorants
+    tags: dict[str, object] = {
+        "desc": description,
+        "cprt": copyright,
+        "wtpt": PCS_ILLUMINANT_XYZ.copy() if version == 4 else white.copy(),
+        "chad": chad.reshape(-1),
+        "rXYZ": colorants_D50[:, 0].copy(),
+        "gXYZ": colorants_D50[:, 1].copy(),
+        "bXYZ": colorants_D50[:, 2].copy(),
+        "rTRC": curves[0],
+        "gTRC": curves[1],
+        "bTRC": curves[2],
+        "lumi": np.array([0.0, luminance, 0.0]),
+    }
+    return _rgb_display_profile(version, created, tags)
+
+
+def _checked_colorimetry(
+    colorants_XYZ: ArrayLike, white_XYZ: ArrayLike, luminance_cd_m2: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     colorants = _finite_array(colorants_XYZ, (3, 3), "colorants_XYZ")
     white = _finite_array(white_XYZ, (3,), "white_XYZ")
     if abs(white[1] - 1.0) > 1e-6:
@@ -144,12 +170,20 @@ def build_display_profile(
         raise ProfileError(f"luminance_cd_m2 must be a number, got {luminance_cd_m2!r}") from None
     if not np.isfinite(luminance) or luminance <= 0:
         raise ProfileError(f"luminance_cd_m2 must be finite and positive, got {luminance}")
+    return colorants, white, luminance
+
+
+def _checked_curves(curves: Sequence[Curve]) -> tuple[Curve, ...]:
     curves = tuple(curves)
     if len(curves) != 3 or not all(isinstance(c, ParametricCurve | TabulatedCurve) for c in curves):
         raise ProfileError(
             "curves must be three ParametricCurve or TabulatedCurve objects (R, G, B), got "
             f"{[type(c).__name__ for c in curves]}"
         )
+    return curves
+
+
+def _check_text(version: int, description: str, copyright: str) -> None:
     if version not in (2, 4):
         raise ProfileError(f"version must be 2 or 4, got {version!r}")
     if not isinstance(description, str) or not isinstance(copyright, str):
@@ -157,30 +191,11 @@ def build_display_profile(
     if version == 2 and not copyright.isascii():
         raise ProfileError(f"a v2 copyright (text type) must be ASCII, got {copyright!r}")
 
-    chad = matrix_chad_Bradford(white)
-    if not np.all(np.isfinite(chad)):
-        raise ProfileError(f"no chromatic adaptation from white {white.tolist()} to D50")
-    colorants_D50 = chad @ colorants
-    if created is None:
-        created = _dt.datetime.now(_dt.UTC)
-    created = created.replace(microsecond=0)
-    if created.tzinfo is None:
-        created = created.replace(tzinfo=_dt.UTC)
-    created = created.astimezone(_dt.UTC)
 
-    tags: dict[str, object] = {
-        "desc": description,
-        "cprt": copyright,
-        "wtpt": PCS_ILLUMINANT_XYZ.copy() if version == 4 else white.copy(),
-        "chad": chad.reshape(-1),
-        "rXYZ": colorants_D50[:, 0].copy(),
-        "gXYZ": colorants_D50[:, 1].copy(),
-        "bXYZ": colorants_D50[:, 2].copy(),
-        "rTRC": curves[0],
-        "gTRC": curves[1],
-        "bTRC": curves[2],
-        "lumi": np.array([0.0, luminance, 0.0]),
-    }
+def _rgb_display_profile(
+    version: int, created: _dt.datetime | None, tags: dict[str, object]
+) -> ICCProfile:
+    """Return an RGB display profile (``mntr``, PCS XYZ, v4.3 or v2.4) holding ``tags``."""
     return ICCProfile(
         version=(4, 3, 0) if version == 4 else (2, 4, 0),
         device_class="mntr",
@@ -188,9 +203,19 @@ def build_display_profile(
         pcs="XYZ ",
         rendering_intent=0,
         creator="trst",
-        created=created,
+        created=_utc_seconds(created),
         tags=tags,
     )
+
+
+def _utc_seconds(created: _dt.datetime | None) -> _dt.datetime:
+    """Return ``created`` (default now) in UTC, whole seconds; a naive value is UTC."""
+    if created is None:
+        created = _dt.datetime.now(_dt.UTC)
+    created = created.replace(microsecond=0)
+    if created.tzinfo is None:
+        created = created.replace(tzinfo=_dt.UTC)
+    return created.astimezone(_dt.UTC)
 
 
 def build_lut_display_profile(
