@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -15,8 +16,12 @@ from numpy.typing import ArrayLike, NDArray
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_relative, delta_E2000, delta_E_statistics
 from calib.errors import CalibError
 from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
-from calib.model.checks import ADDITIVITY_TOLERANCE, mixing_errors
-from calib.model.matrix import reference_white
+from calib.model.base import XYZPredictor
+from calib.model.checks import is_additive, worst_mixing_error
+from calib.model.readings import reference_white
+
+if TYPE_CHECKING:
+    from profiles.icc.profile import ICCProfile
 
 __all__ = [
     "ModelChoice",
@@ -44,7 +49,7 @@ MIN_SCORED_PATCHES = 8
 
 
 def model_delta_E(
-    model, RGB: ArrayLike, XYZ_cd_m2: ArrayLike, white_XYZ_cd_m2: ArrayLike
+    model: XYZPredictor, RGB: ArrayLike, XYZ_cd_m2: ArrayLike, white_XYZ_cd_m2: ArrayLike
 ) -> NDArray[np.float64]:
     """Return ΔE2000 between the model's predictions and readings.
 
@@ -63,7 +68,10 @@ def model_delta_E(
 
 
 def fit_delta_E(
-    model, RGB: ArrayLike, XYZ_cd_m2: ArrayLike, white_XYZ_cd_m2: ArrayLike | None = None
+    model: XYZPredictor,
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    white_XYZ_cd_m2: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """Return the self-fit ΔE2000 on the patches the model was fitted to."""
     RGB = np.asarray(RGB, dtype=float)
@@ -130,7 +138,7 @@ class ProfileAsModel:
     finds in the file: near black the encoding moves colours by ~0.01 ΔE2000.
     """
 
-    def __init__(self, profile, luminance_cd_m2: float) -> None:
+    def __init__(self, profile: ICCProfile, luminance_cd_m2: float) -> None:
         self._profile = profile
         self._scale = float(luminance_cd_m2)
         chad = profile.chad
@@ -138,7 +146,7 @@ class ProfileAsModel:
         self.method = "profile"
 
     @classmethod
-    def from_written(cls, profile, luminance_cd_m2: float) -> ProfileAsModel | None:
+    def from_written(cls, profile: ICCProfile, luminance_cd_m2: float) -> ProfileAsModel | None:
         """Read ``profile`` back from its bytes; None unless it is matrix/TRC."""
         from profiles.icc import read_profile
 
@@ -148,10 +156,12 @@ class ProfileAsModel:
         return cls(written, luminance_cd_m2)
 
     def XYZ_cd_m2(self, RGB: ArrayLike) -> NDArray[np.float64]:
+        """Return the profile's absolute XYZ (..., 3), cd/m², of RGB (..., 3) in [0, 1]."""
         return self._profile.RGB_to_XYZ(RGB) @ self._unadapt.T * self._scale
 
     @property
     def white_XYZ_cd_m2(self) -> NDArray[np.float64]:
+        """Get the profile's white (RGB = 1), cd/m²."""
         return self.XYZ_cd_m2(np.ones(3))
 
 
@@ -211,6 +221,8 @@ def select_model(
     "Close" is within ``max(AUTO_TOLERANCE_DE, AUTO_TOLERANCE_FRACTION × best)``
     of the best mean held-out ΔE2000. Candidates are tried simplest first.
     """
+    RGB = np.asarray(RGB, dtype=float)
+    XYZ_cd_m2 = np.asarray(XYZ_cd_m2, dtype=float)
     names = candidates or tuple(DISPLAY_MODEL_METHODS)
     stats = {}
     heldout = {}
@@ -233,14 +245,13 @@ def select_model(
     names = tuple(n for n in names if n in stats)
     scored = int(np.sum(~anchor_mask(RGB)))
     if scored < MIN_SCORED_PATCHES:
-        mixing = mixing_errors(RGB, XYZ_cd_m2)
-        additive = not mixing or max(mixing.values()) <= ADDITIVITY_TOLERANCE
+        additive = is_additive(RGB, XYZ_cd_m2)
+        error = worst_mixing_error(RGB, XYZ_cd_m2)
         fallback = "matrix-gog" if additive else "lut"
         why = (
             "which holds for most displays"
-            if additive
-            else f"as the mixes differ from the sum of their parts by up to "
-            f"{100 * max(mixing.values()):.0f} %"
+            if additive or error is None
+            else f"as the mixes differ from the sum of their parts by up to {100 * error:.0f} %"
         )
         if additive and {"matrix-gog", "matrix-gog-shared"} <= set(names):
             shared_wins, why = _one_curve_is_enough(RGB, XYZ_cd_m2, white_XYZ_cd_m2)

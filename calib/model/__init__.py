@@ -1,42 +1,104 @@
-"""Display models: a registry of fitting methods and one dispatcher."""
+"""Display models: the DisplayModel contract, a lazy registry of fitting methods, one dispatcher.
+
+Importing this package is cheap (no numpy, scipy or colour): the registry names each
+fitting function as ``"module:function"`` and :func:`fit_display_model` imports it on
+first use, so the CLI can build its ``--model`` choices from :data:`MODEL_CHOICES` for
+free. :class:`MatrixDisplayModel` and :class:`LutDisplayModel` are imported on first
+access too.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+import importlib
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
-from calib.errors import CalibError
-from calib.model.lut import LutDisplayModel, fit_lut
-from calib.model.matrix import (
-    FitWarning,
-    MatrixDisplayModel,
-    fit_matrix_gamma,
-    fit_matrix_gog,
-    fit_matrix_gog_shared,
-    fit_matrix_shaper,
-)
+from calib.errors import CalibError, FitWarning
+from calib.model.base import DisplayModel
+from drivers.base import resolve
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from calib.model.lut import LutDisplayModel
+    from calib.model.matrix import MatrixDisplayModel
 
 __all__ = [
     "DISPLAY_MODEL_METHODS",
+    "MODEL_CHOICES",
+    "DisplayModel",
+    "FitFunction",
     "FitWarning",
     "LutDisplayModel",
     "MatrixDisplayModel",
     "fit_display_model",
+    "fit_function",
 ]
 
-#: name → fitting function, simplest first. The CLI's --model choices come from here.
-DISPLAY_MODEL_METHODS: dict[str, Callable[..., Any]] = {
-    "matrix-gamma": fit_matrix_gamma,
-    "matrix-gog-shared": fit_matrix_gog_shared,
-    "matrix-gog": fit_matrix_gog,
-    "matrix-shaper": fit_matrix_shaper,
-    "lut": fit_lut,
+#: Model name (as on the command line) → ``"module:function"`` that fits it, simplest
+#: first (``auto`` tries them in this order). Each function takes ``(RGB, XYZ_cd_m2, *,
+#: white_XYZ_cd_m2=None, ...)`` and returns a :class:`DisplayModel`.
+DISPLAY_MODEL_METHODS: dict[str, str] = {
+    "matrix-gamma": "calib.model.matrix:fit_matrix_gamma",
+    "matrix-gog-shared": "calib.model.matrix:fit_matrix_gog_shared",
+    "matrix-gog": "calib.model.matrix:fit_matrix_gog",
+    "matrix-shaper": "calib.model.matrix:fit_matrix_shaper",
+    "lut": "calib.model.lut:fit_lut",
+}
+
+#: The ``--model`` choices: ``auto`` (chosen by cross-validation), then every method.
+MODEL_CHOICES: tuple[str, ...] = ("auto", *DISPLAY_MODEL_METHODS)
+
+#: Where the model classes live; imported on first access (see :func:`__getattr__`).
+_CLASSES = {
+    "LutDisplayModel": "calib.model.lut",
+    "MatrixDisplayModel": "calib.model.matrix",
 }
 
 
-def fit_display_model(RGB, XYZ_cd_m2, *, method: str = "matrix-shaper", **kwargs):
-    """Fit the display model ``method`` to readings (RGB in [0, 1], XYZ in cd/m²)."""
-    if method not in DISPLAY_MODEL_METHODS:
+class FitFunction(Protocol):
+    """A fitting function of :data:`DISPLAY_MODEL_METHODS`."""
+
+    def __call__(
+        self, RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = ...
+    ) -> DisplayModel: ...
+
+
+def fit_function(method: str) -> FitFunction:
+    """Return the fitting function of ``method`` (importing its module).
+
+    Raises
+    ------
+    CalibError
+        For a name not in :data:`DISPLAY_MODEL_METHODS`, listing the valid ones.
+    """
+    try:
+        target = DISPLAY_MODEL_METHODS[method]
+    except (KeyError, TypeError):
         valid = ", ".join(DISPLAY_MODEL_METHODS)
-        raise CalibError(f"unknown model {method!r}: choose one of {valid}")
-    return DISPLAY_MODEL_METHODS[method](RGB, XYZ_cd_m2, **kwargs)
+        raise CalibError(f"unknown model {method!r}: choose one of {valid}") from None
+    return cast(FitFunction, resolve(target))
+
+
+def fit_display_model(
+    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, method: str = "matrix-shaper", **kwargs: Any
+) -> DisplayModel:
+    """Fit the display model ``method`` to readings: code values RGB (N, 3) in [0, 1], XYZ cd/m².
+
+    ``method`` is a key of :data:`DISPLAY_MODEL_METHODS`; ``kwargs`` are its options, e.g.
+    ``white_XYZ_cd_m2`` (the reference white, cd/m²; the measured white by default). An
+    option the method does not take is a TypeError.
+
+    Raises
+    ------
+    CalibError
+        For an unknown ``method`` (listing the valid ones) or readings the method cannot
+        fit.
+    """
+    return fit_function(method)(RGB, XYZ_cd_m2, **kwargs)
+
+
+def __getattr__(name: str) -> Any:
+    """Import :class:`MatrixDisplayModel` or :class:`LutDisplayModel` on first access."""
+    if name in _CLASSES:
+        return getattr(importlib.import_module(_CLASSES[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

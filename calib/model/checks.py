@@ -83,7 +83,8 @@ def mixing_errors(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> dict[tuple[int, int, 
         if np.any(found):
             span = XYZ[found].mean(axis=0) - black
             total = sum(primaries[c] - black for c in channels)
-            errors[mix] = float(np.linalg.norm(span - total) / max(np.linalg.norm(span), 1e-12))
+            size = max(float(np.linalg.norm(span)), 1e-12)
+            errors[mix] = float(np.linalg.norm(span - total)) / size
     return errors
 
 
@@ -128,9 +129,35 @@ def is_additive(RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, unknown: bool = True) -
 def additivity_error(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> float | None:
     """Return |white − black − Σ(primary − black)| / |white − black| in XYZ, or None.
 
-    None when white, black or a full primary was not measured.
+    None when white, black or a full primary was not measured. White only: kept for the
+    fixed plan's growth until it decides on :func:`worst_mixing_error` like every other
+    caller (on the built-in displays the fixed plan measures no secondary, so the two
+    agree); then to be removed.
     """
     return mixing_errors(RGB, XYZ_cd_m2).get((1, 1, 1))
+
+
+#: The mixes by name, for messages: white, then the secondaries.
+_MIX_NAMES = {
+    (1, 1, 1): "white",
+    (0, 1, 1): "cyan (green + blue)",
+    (1, 0, 1): "magenta (red + blue)",
+    (1, 1, 0): "yellow (red + green)",
+}
+
+
+def _non_additive_message(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> str | None:
+    """Return the warning for readings :func:`is_additive` calls non-additive, or None."""
+    worst = _worst_mix(RGB, XYZ_cd_m2)
+    if worst is None or is_additive(RGB, XYZ_cd_m2):
+        return None
+    mix, error = worst
+    parts = "the primaries" if mix == (1, 1, 1) else "its primaries"
+    return (
+        f"{_MIX_NAMES[mix]} differs from the sum of {parts} by {error * 100:.1f} % "
+        f"(additive displays: under {ADDITIVITY_TOLERANCE * 100:.0f} %): matrix models "
+        "cannot describe this display"
+    )
 
 
 def check_readings(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> list[str]:
@@ -180,16 +207,9 @@ def check_readings(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> list[str]:
                 )
             )
 
-    error = additivity_error(RGB, XYZ)
-    if error is not None and error > ADDITIVITY_TOLERANCE:
-        messages.append(
-            (
-                NonAdditiveWarning,
-                f"white differs from the sum of the primaries by {error * 100:.1f} % "
-                f"(additive displays: under {ADDITIVITY_TOLERANCE * 100:.0f} %): matrix models "
-                "cannot describe this display",
-            )
-        )
+    non_additive = _non_additive_message(RGB, XYZ)
+    if non_additive is not None:
+        messages.append((NonAdditiveWarning, non_additive))
 
     primaries = [_find(RGB, t) for t in ([1, 0, 0], [0, 1, 0], [0, 0, 1])]
     if all(np.any(p) for p in primaries):

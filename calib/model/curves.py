@@ -10,9 +10,13 @@ and the model are the same function.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from profiles.icc.curves import ParametricCurve, TabulatedCurve
 
 __all__ = [
     "GOGCurve",
@@ -21,8 +25,6 @@ __all__ = [
     "ToneCurve",
     "shaper_knots",
 ]
-
-ToneCurve = "PowerCurve | GOGCurve | ShaperCurve"
 
 
 def _clip_unit(x: ArrayLike) -> NDArray[np.float64]:
@@ -41,7 +43,7 @@ class PowerCurve:
         c = self.black_share
         return c + (1.0 - c) * x**self.gamma
 
-    def to_icc(self):
+    def to_icc(self) -> ParametricCurve:
         """Return the equivalent ICC curve (``para`` type 0 or 4)."""
         from profiles.icc.curves import ParametricCurve
 
@@ -74,7 +76,7 @@ class GOGCurve:
         c = self.black_share
         return c + (1.0 - c) * base**self.gamma
 
-    def to_icc(self):
+    def to_icc(self) -> ParametricCurve:
         """Return the equivalent ICC ``para`` type 4 curve."""
         from profiles.icc.curves import ParametricCurve
 
@@ -132,7 +134,7 @@ class ShaperCurve:
         c = self.black_share
         return c + (1.0 - c) * self._g(x)
 
-    def to_icc(self):
+    def to_icc(self) -> TabulatedCurve:
         """Return the equivalent ICC ``curv`` table."""
         from profiles.icc.curves import TabulatedCurve
 
@@ -145,3 +147,7 @@ class ShaperCurve:
             f"shaper, {len(self.knots)} knots, local γ at 50 % {mid:.3f}, "
             f"black share {self.black_share:.2e}"
         )
+
+
+#: Any of the tone curves a matrix model holds, one per channel.
+ToneCurve = PowerCurve | GOGCurve | ShaperCurve

@@ -1,28 +1,34 @@
 """Matrix display models: XYZ = M · T(RGB), fitted with perceptual weighting.
 
 M (3×3, cd/m²) holds each channel's full-drive contribution; T applies one
-tone curve per channel (see :mod:`calib.model.curves`). The black level is
-``M · T(0)``, so it is represented exactly when it lies inside the cone of the
-primaries. The fit minimises CIELAB differences (relative to the measured
-white) with :func:`scipy.optimize.least_squares`, so the error it minimises is
-perceptual rather than raw XYZ.
+tone curve per channel (see :mod:`calib.model.curves`, laid out for the fit by
+:mod:`calib.model.matrix_families`). The black level is ``M · T(0)``, so it is
+represented exactly when it lies inside the cone of the primaries. The fit
+minimises CIELAB differences (relative to the measured white) with
+:func:`scipy.optimize.least_squares`, so the error it minimises is perceptual
+rather than raw XYZ.
 """
 
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.colorimetry import XYZ_to_Lab_fast, XYZ_to_Lab_relative
 from calib.errors import CalibError, FitWarning
-from calib.model.curves import GOGCurve, PowerCurve, ShaperCurve, shaper_knots
+from calib.model.base import PredictedWhiteBlack
+from calib.model.curves import ToneCurve
+from calib.model.matrix_families import Family, gamma_family, gog_family, shaper_family
+from calib.model.readings import finite_readings, reference_white
+
+if TYPE_CHECKING:
+    from profiles.icc.profile import ICCProfile
 
 __all__ = [
-    "FitWarning",
     "INTERACTION_TERM_COUNT",
     "MatrixDisplayModel",
     "fit_interaction_shaper",
@@ -36,9 +42,11 @@ __all__ = [
 
 MAX_BLACK_SHARE = 0.2
 
+Vector = NDArray[np.float64]
+
 
 @dataclass(frozen=True)
-class MatrixDisplayModel:
+class MatrixDisplayModel(PredictedWhiteBlack):
     """A fitted matrix/TRC display model.
 
     Attributes
@@ -53,7 +61,7 @@ class MatrixDisplayModel:
 
     method: str
     matrix_cd_m2: NDArray[np.float64]
-    curves: tuple
+    curves: tuple[ToneCurve, ...]
     parameter_count: int = 0
     notes: tuple[str, ...] = field(default_factory=tuple)
 
@@ -66,20 +74,11 @@ class MatrixDisplayModel:
         """Predict absolute XYZ (cd/m²) for normalised RGB (..., 3) in [0, 1]."""
         return self.drive(RGB) @ self.matrix_cd_m2.T
 
-    @property
-    def white_XYZ_cd_m2(self) -> NDArray[np.float64]:
-        """Get the predicted white (RGB = 1), cd/m²."""
-        return self.XYZ_cd_m2(np.ones(3))
-
-    @property
-    def black_XYZ_cd_m2(self) -> NDArray[np.float64]:
-        """Get the predicted black (RGB = 0), cd/m²."""
-        return self.XYZ_cd_m2(np.zeros(3))
-
     def describe_curves(self) -> list[str]:
+        """Return one line per channel (R, G, B) describing its tone curve."""
         return [c.describe() for c in self.curves]
 
-    def to_icc_profile(self, *, description: str, version: int = 4):
+    def to_icc_profile(self, *, description: str, version: int = 4) -> ICCProfile:
         """Return the matrix/TRC ICC profile that evaluates exactly this model."""
         from profiles.icc.build import build_display_profile
 
@@ -98,134 +97,13 @@ class MatrixDisplayModel:
         )
 
 
-def reference_white(RGB: NDArray[np.float64], XYZ_cd_m2: NDArray[np.float64]) -> NDArray:
-    """Return the measured white: the brightest RGB = 1 reading, else the brightest reading.
-
-    The brightest, not the mean, because ArgyllCMS normalises a measurement
-    file so: with the same white, ``profcheck`` and our figures agree.
-    """
-    white = np.all(RGB >= 1.0 - 1e-6, axis=1)
-    candidates = XYZ_cd_m2[white] if np.any(white) else XYZ_cd_m2
-    return candidates[np.argmax(candidates[:, 1])]
-
-
-# --- one family = how its curve parameters are laid out ---------------------
-
-
-@dataclass(frozen=True)
-class _Family:
-    method: str
-    size: int
-    initial: Callable[[], NDArray[np.float64]]
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    drive: Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], NDArray]
-    curves: Callable[[NDArray[np.float64], NDArray[np.float64]], tuple]
-    penalty: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
-    #: A penalty weighed like √N readings keeps its pull as data grows (a smoothness
-    #: prior); one that is not fades as 1/√N (a prior for sparse data only).
-    penalty_grows_with_data: bool = True
-
-
-def _gamma_family() -> _Family:
-    def drive(RGB, c, p):
-        return c + (1.0 - c) * RGB ** p[0]
-
-    def curves(c, p):
-        return tuple(PowerCurve(float(p[0]), float(c[i])) for i in range(3))
-
-    return _Family(
-        "matrix-gamma", 1, lambda: np.array([2.2]), np.array([0.3]), np.array([6.0]), drive, curves
-    )
-
-
-#: Pull of the gain-offset-gamma gains toward 1 (no toe): worth 8 ΔE-residuals per unit of
-#: gain, not growing with the data. On targen charts of 16-26 patches of ``ips`` it takes
-#: the truth error of the fit from 0.27-0.45 to 0.18-0.31; from 34 patches on it changes
-#: nothing measurable (``wide`` at 26: 0.21 → 0.22).
-GOG_GAIN_PRIOR = 8.0
-
-
-def _gog_family(*, shared: bool = False) -> _Family:
-    """Per-channel (gain, gamma) pairs, or one pair for the three channels (``shared``)."""
-    pairs = 1 if shared else 3
-
-    def per_channel(p):
-        return np.tile(p, 3) if shared else p
-
-    def drive(RGB, c, p):
-        q = per_channel(p)
-        gain, gamma = q[0::2], q[1::2]
-        return c + (1.0 - c) * np.maximum(gain * RGB + 1.0 - gain, 0.0) ** gamma
-
-    def curves(c, p):
-        q = per_channel(p)
-        return tuple(GOGCurve(float(q[2 * i]), float(q[2 * i + 1]), float(c[i])) for i in range(3))
-
-    def penalty(p):
-        return GOG_GAIN_PRIOR * (p[0::2] - 1.0)
-
-    return _Family(
-        "matrix-gog-shared" if shared else "matrix-gog",
-        2 * pairs,
-        lambda: np.tile([1.0, 2.2], pairs),
-        np.tile([0.5, 0.3], pairs),
-        np.tile([2.0, 6.0], pairs),
-        drive,
-        curves,
-        penalty,
-        penalty_grows_with_data=False,
-    )
-
-
-def _shaper_family(knot_count: int, smoothness: float) -> _Family:
-    knots = shaper_knots(knot_count)
-    template = ShaperCurve(knots, tuple([2.2] * knot_count))
-    K = knot_count
-
-    def drive(RGB, c, p):
-        out = np.empty_like(RGB)
-        for i in range(3):
-            curve = ShaperCurve(knots, tuple(p[i * K : (i + 1) * K]), 0.0)
-            out[:, i] = curve._g(np.clip(RGB[:, i], 0.0, 1.0))
-        return c + (1.0 - c) * out
-
-    def curves(c, p):
-        return tuple(
-            ShaperCurve(knots, tuple(float(v) for v in p[i * K : (i + 1) * K]), float(c[i]))
-            for i in range(3)
-        )
-
-    def penalty(p):
-        slopes = p.reshape(3, K)
-        return smoothness * np.diff(slopes, axis=1).ravel()
-
-    del template
-    return _Family(
-        "matrix-shaper",
-        3 * K,
-        lambda: np.full(3 * K, 2.2),
-        np.full(3 * K, 0.2),
-        np.full(3 * K, 8.0),
-        drive,
-        curves,
-        penalty,
-    )
-
-
 # --- the fit -----------------------------------------------------------------
 
 
-def _check_inputs(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> tuple[NDArray, NDArray]:
-    RGB = np.asarray(RGB, dtype=float)
-    XYZ_cd_m2 = np.asarray(XYZ_cd_m2, dtype=float)
-    if RGB.ndim != 2 or RGB.shape[1] != 3 or XYZ_cd_m2.shape != RGB.shape:
-        raise CalibError(
-            f"readings must be (N, 3) RGB and XYZ arrays, got {RGB.shape} and {XYZ_cd_m2.shape}"
-        )
-    if not (np.all(np.isfinite(RGB)) and np.all(np.isfinite(XYZ_cd_m2))):
-        bad = int(np.flatnonzero(~np.all(np.isfinite(np.hstack([RGB, XYZ_cd_m2])), axis=1))[0])
-        raise CalibError(f"reading {bad + 1} is not a finite number (NaN or inf)")
+def _check_inputs(
+    RGB: ArrayLike, XYZ_cd_m2: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    RGB, XYZ = finite_readings(RGB, XYZ_cd_m2)
     if len(RGB) < 4:
         raise CalibError(f"too few readings to fit a display model: {len(RGB)} (need at least 4)")
     RGB = np.clip(RGB, 0.0, 1.0)
@@ -235,11 +113,11 @@ def _check_inputs(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> tuple[NDArray, NDArra
             f"the readings cover too little of the RGB cube to fit a display model "
             f"({distinct} distinct patches; every channel must be driven)"
         )
-    return RGB, XYZ_cd_m2
+    return RGB, XYZ
 
 
 def _initial_matrix(
-    RGB: NDArray, XYZ: NDArray, drive0: NDArray
+    RGB: NDArray[np.float64], XYZ: NDArray[np.float64], drive0: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Linear least squares for M with the initial curves; then black shares."""
     weights = 1.0 / np.sqrt(np.maximum(XYZ[:, 1], 1e-3 * XYZ[:, 1].max()))
@@ -279,8 +157,26 @@ def interaction_terms(drive: NDArray[np.float64]) -> NDArray[np.float64]:
 INTERACTION_TERM_COUNT = 4
 
 
+def _start(family: Family, RGB: Vector, XYZ_n: Vector, K: int) -> tuple[Vector, Vector, Vector]:
+    """Return the starting point and the bounds of the fit's parameters.
+
+    Laid out as M (9), the black shares (3), the curve parameters, then with ``K``
+    interaction terms their 3·K coefficients.
+    """
+    p0 = family.initial()
+    M0, c0 = _initial_matrix(RGB, XYZ_n, family.drive(RGB, np.zeros(3), p0))
+    x0 = np.concatenate([M0.ravel(), c0, p0, np.zeros(3 * K)])
+    lower = np.concatenate(
+        [np.full(9, -np.inf), np.zeros(3), family.lower, np.full(3 * K, -np.inf)]
+    )
+    upper = np.concatenate(
+        [np.full(9, np.inf), np.full(3, MAX_BLACK_SHARE), family.upper, np.full(3 * K, np.inf)]
+    )
+    return np.clip(x0, lower + 1e-9, upper - 1e-9), lower, upper
+
+
 def _fit(
-    family: _Family,
+    family: Family,
     RGB: ArrayLike,
     XYZ_cd_m2: ArrayLike,
     white_XYZ_cd_m2: ArrayLike | None,
@@ -303,23 +199,13 @@ def _fit(
     white_n = white / Y_w
     Lab_measured = XYZ_to_Lab_relative(XYZ_n, white_n)
     K = INTERACTION_TERM_COUNT if interactions else 0
-
-    p0 = family.initial()
-    M0, c0 = _initial_matrix(RGB, XYZ_n, family.drive(RGB, np.zeros(3), p0))
-    x0 = np.concatenate([M0.ravel(), c0, p0, np.zeros(3 * K)])
-    lower = np.concatenate(
-        [np.full(9, -np.inf), np.zeros(3), family.lower, np.full(3 * K, -np.inf)]
-    )
-    upper = np.concatenate(
-        [np.full(9, np.inf), np.full(3, MAX_BLACK_SHARE), family.upper, np.full(3 * K, np.inf)]
-    )
-    x0 = np.clip(x0, lower + 1e-9, upper - 1e-9)
+    x0, lower, upper = _start(family, RGB, XYZ_n, K)
     end = 12 + family.size
 
-    def unpack(x):
+    def unpack(x: Vector) -> tuple[Vector, Vector, Vector, Vector]:
         return x[:9].reshape(3, 3), x[9:12], x[12:end], x[end:].reshape(3, K)
 
-    def residuals(x):
+    def residuals(x: Vector) -> Vector:
         M, c, p, N = unpack(x)
         if K:
             shape = family.drive(RGB, np.zeros(3), p)
@@ -375,14 +261,14 @@ def fit_matrix_gamma(
     white_XYZ_cd_m2
         Reference white for the CIELAB weighting; the measured white by default.
     """
-    return _fit(_gamma_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(gamma_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
 
 
 def fit_matrix_gog(
     RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
 ) -> MatrixDisplayModel:
     """Fit a matrix with per-channel gain-offset-gamma curves (see :func:`fit_matrix_gamma`)."""
-    return _fit(_gog_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(gog_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
 
 
 def fit_matrix_gog_shared(
@@ -395,7 +281,7 @@ def fit_matrix_gog_shared(
     two curve parameters instead of six, so small charts determine it. Each
     channel keeps its own black share. See :func:`fit_matrix_gamma`.
     """
-    return _fit(_gog_family(shared=True), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(gog_family(shared=True), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
 
 
 def fit_matrix_shaper(
@@ -412,7 +298,7 @@ def fit_matrix_shaper(
     neighbouring knots, so sparse data gives a smooth curve rather than a
     wiggly one. See :func:`fit_matrix_gamma` for the other parameters.
     """
-    return _fit(_shaper_family(knot_count, smoothness), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(shaper_family(knot_count, smoothness), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
 
 
 def fit_interaction_shaper(
@@ -432,7 +318,7 @@ def fit_interaction_shaper(
     white Y = 1).
     """
     return _fit(
-        _shaper_family(knot_count, smoothness),
+        shaper_family(knot_count, smoothness),
         RGB,
         XYZ_cd_m2,
         white_XYZ_cd_m2,

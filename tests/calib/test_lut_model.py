@@ -28,9 +28,9 @@ from hypothesis import strategies as st
 
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_relative, delta_E2000
 from calib.errors import CalibError
-from calib.model import DISPLAY_MODEL_METHODS
+from calib.model import FitWarning
 from calib.model.lut import LUT_MIN_PATCHES, LutDisplayModel, fit_lut
-from calib.model.matrix import FitWarning, fit_matrix_shaper, interaction_terms
+from calib.model.matrix import fit_matrix_shaper, interaction_terms
 from calib.patches import make_patch_set
 from calib.report import display_report
 from calib.sequence import Runner
@@ -127,8 +127,7 @@ def test_not_worse_than_matrix_shaper_on_an_additive_display(fitted):
     assert "white sub-pixel and pairwise terms" in woled.describe_curves()[0]
 
 
-def test_auto_prefers_the_lut_only_where_it_holds(fitted, monkeypatch):
-    monkeypatch.setitem(DISPLAY_MODEL_METHODS, "lut", fit_lut)
+def test_auto_prefers_the_lut_only_where_it_holds(fitted):
     for preset, expect_lut in (("woled", True), ("ips", False)):
         _, RGB, XYZ, _, _, _ = fitted[preset]
         choice = select_model(RGB[::2], XYZ[::2])  # 144 readings: a quicker check
@@ -400,12 +399,3 @@ def test_any_finite_readings_give_a_finite_model_or_a_clear_error(seed, scale, n
         return
     assert np.all(np.isfinite(model.XYZ_cd_m2(FRESH_RGB[:100])))
     assert np.all(np.isfinite(model.matrix_cd_m2))
-
-
-def test_docstring_examples():
-    import doctest
-
-    import calib.model.lut
-
-    result = doctest.testmod(calib.model.lut, optionflags=doctest.ELLIPSIS)
-    assert result.attempted > 0 and result.failed == 0

@@ -1,14 +1,29 @@
-"""Display models: curves, fits on known data, bad input, the registry."""
+"""Display models: curves, fits on known data, bad input, the registry, the contract."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
 
 import numpy as np
 import pytest
 
+import calib.model
 from calib.colorimetry import XYZ_to_Lab_relative, delta_E2000
 from calib.errors import CalibError
-from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
+from calib.model import (
+    DISPLAY_MODEL_METHODS,
+    MODEL_CHOICES,
+    DisplayModel,
+    FitWarning,
+    fit_display_model,
+    fit_function,
+)
+from calib.model.base import XYZPredictor
+from calib.model.checks import is_additive, worst_mixing_error
 from calib.model.curves import GOGCurve, PowerCurve, ShaperCurve, shaper_knots
+from profiles.icc.profile import ICCProfile
 
 SRGB_MATRIX = np.array(
     [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]
@@ -184,7 +199,7 @@ def test_auto_takes_one_shared_curve_only_where_the_channels_share_it(preset, ex
 
 
 def test_the_report_lines_up_every_candidate_of_auto(rng):
-    from calib.pipeline import fit_readings
+    from calib.fit import fit_readings
     from calib.report import format_display_report
 
     display = additive_display()
@@ -194,3 +209,104 @@ def test_the_report_lines_up_every_candidate_of_auto(rng):
     rows = [line for line in lines if "cross-validated ΔE2000 mean" in line]
     assert len(rows) == len(DISPLAY_MODEL_METHODS)
     assert len({row.index("cross-validated") for row in rows}) == 1, rows
+
+
+# -- the contract and the registry ----------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def fitted_models():
+    """One model of each method, fitted to 125 readings of a display whose channels add."""
+    rng = np.random.default_rng(5)
+    display = additive_display()
+    RGB = training_set(rng, 120)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FitWarning)
+        return {
+            method: fit_display_model(RGB, display(RGB), method=method)
+            for method in DISPLAY_MODEL_METHODS
+        }
+
+
+@pytest.mark.parametrize("method", list(DISPLAY_MODEL_METHODS))
+def test_every_fitted_model_meets_the_display_model_contract(fitted_models, method):
+    model = fitted_models[method]
+    expected = calib.model.LutDisplayModel if method == "lut" else calib.model.MatrixDisplayModel
+    assert type(model) is expected
+    assert isinstance(model, DisplayModel) and isinstance(model, XYZPredictor)
+    assert model.method == method
+    assert isinstance(model.parameter_count, int) and model.parameter_count > 0
+    assert isinstance(model.notes, tuple) and all(isinstance(n, str) for n in model.notes)
+    white, black = model.white_XYZ_cd_m2, model.black_XYZ_cd_m2
+    assert white.shape == black.shape == (3,) and 0 <= black[1] < white[1]
+    assert white[1] == pytest.approx(additive_display()(np.ones(3))[1], rel=0.02)
+    assert model.matrix_cd_m2.shape == (3, 3)
+    np.testing.assert_allclose(model.matrix_cd_m2.sum(axis=1), white, rtol=0.02)  # it adds
+    RGB = np.random.default_rng(6).random((4, 5, 3))
+    XYZ = model.XYZ_cd_m2(RGB.reshape(-1, 3))
+    assert XYZ.shape == (20, 3) and np.all(np.isfinite(XYZ))
+    np.testing.assert_allclose(model.XYZ_cd_m2(np.ones(3)), white)
+    lines = model.describe_curves()
+    assert len(lines) == 3 and all(isinstance(line, str) and line for line in lines)
+    for version in (4, 2):
+        profile = model.to_icc_profile(description="contract", version=version)
+        assert isinstance(profile, ICCProfile) and profile.to_bytes()
+
+
+def test_matrix_models_take_any_leading_shape(fitted_models):
+    model = fitted_models["matrix-shaper"]
+    RGB = np.random.default_rng(7).random((4, 5, 3))
+    np.testing.assert_allclose(
+        model.XYZ_cd_m2(RGB).reshape(-1, 3), model.XYZ_cd_m2(RGB.reshape(-1, 3))
+    )
+
+
+def test_the_registry_names_every_method_lazily():
+    assert MODEL_CHOICES == ("auto", *DISPLAY_MODEL_METHODS)
+    assert all(
+        isinstance(target, str) and ":" in target for target in DISPLAY_MODEL_METHODS.values()
+    )
+    for method in DISPLAY_MODEL_METHODS:
+        assert callable(fit_function(method))
+    with pytest.raises(CalibError, match="choose one of matrix-gamma"):
+        fit_function("auto")
+    from calib.model.lut import LutDisplayModel
+    from calib.model.matrix import MatrixDisplayModel
+
+    assert calib.model.LutDisplayModel is LutDisplayModel
+    assert calib.model.MatrixDisplayModel is MatrixDisplayModel
+    with pytest.raises(AttributeError):
+        calib.model.NoSuchModel  # noqa: B018
+
+
+def test_importing_the_registry_imports_no_numerics():
+    code = (
+        "import sys, calib.model; "
+        "print(sorted(m for m in ('numpy', 'scipy', 'colour') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
+
+
+def test_one_additivity_rule_over_white_and_the_secondaries():
+    RGB = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    XYZ = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [0, 0.98, 0.98]])
+    assert worst_mixing_error(RGB, XYZ) == pytest.approx(0.02 / 0.98)
+    assert is_additive(RGB, XYZ)
+    XYZ[5] = [0, 0.9, 0.9]  # cyan 10 % short of green + blue, white still adds
+    assert worst_mixing_error(RGB, XYZ) == pytest.approx(0.1 / 0.9)
+    assert not is_additive(RGB, XYZ)
+    assert worst_mixing_error(RGB[1:], XYZ[1:]) is None  # no black: cannot tell
+    assert is_additive(RGB[1:], XYZ[1:]) and not is_additive(RGB[1:], XYZ[1:], unknown=False)
+
+
+def test_the_non_additive_warning_names_the_worst_mix():
+    from calib.model.checks import NonAdditiveWarning, check_readings
+
+    RGB = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    XYZ = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [0, 0.9, 0.9]])
+    with pytest.warns(NonAdditiveWarning, match=r"cyan \(green \+ blue\) differs from the sum"):
+        check_readings(RGB, XYZ)
+    XYZ[4] = [0.5, 0.5, 0.5]  # white now the worst, as on the simulated WOLED
+    with pytest.warns(NonAdditiveWarning, match="white differs from the sum of the primaries by"):
+        check_readings(RGB, XYZ)

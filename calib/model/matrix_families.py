@@ -1,0 +1,132 @@
+"""The matrix models' tone-curve families: how each lays out its curve parameters.
+
+A :class:`Family` tells the fit (:mod:`calib.model.matrix`) how many curve parameters
+it has, where they start and are bounded, how they turn code values into drives, which
+curves they make, and the prior that keeps sparse data from bending them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from calib.model.curves import GOGCurve, PowerCurve, ShaperCurve, ToneCurve, shaper_knots
+
+__all__ = ["GOG_GAIN_PRIOR", "Family", "gamma_family", "gog_family", "shaper_family"]
+
+Vector = NDArray[np.float64]
+#: ``drive(RGB (N, 3), black shares (3,), curve parameters)`` → linear drives (N, 3).
+DriveFunction = Callable[[Vector, Vector, Vector], Vector]
+#: ``curves(black shares (3,), curve parameters)`` → the R, G, B tone curves.
+CurvesFunction = Callable[[Vector, Vector], tuple[ToneCurve, ...]]
+
+
+@dataclass(frozen=True)
+class Family:
+    """One family of tone curves, as the matrix fit sees it."""
+
+    method: str
+    size: int
+    initial: Callable[[], Vector]
+    lower: Vector
+    upper: Vector
+    drive: DriveFunction
+    curves: CurvesFunction
+    penalty: Callable[[Vector], Vector] | None = None
+    #: A penalty weighed like √N readings keeps its pull as data grows (a smoothness
+    #: prior); one that is not fades as 1/√N (a prior for sparse data only).
+    penalty_grows_with_data: bool = True
+
+
+def gamma_family() -> Family:
+    """Return the family of one power law shared by the three channels."""
+
+    def drive(RGB: Vector, c: Vector, p: Vector) -> Vector:
+        return c + (1.0 - c) * RGB ** p[0]
+
+    def curves(c: Vector, p: Vector) -> tuple[ToneCurve, ...]:
+        return tuple(PowerCurve(float(p[0]), float(c[i])) for i in range(3))
+
+    return Family(
+        "matrix-gamma", 1, lambda: np.array([2.2]), np.array([0.3]), np.array([6.0]), drive, curves
+    )
+
+
+#: Pull of the gain-offset-gamma gains toward 1 (no toe): worth 8 ΔE-residuals per unit of
+#: gain, not growing with the data. On targen charts of 16-26 patches of ``ips`` it takes
+#: the truth error of the fit from 0.27-0.45 to 0.18-0.31; from 34 patches on it changes
+#: nothing measurable (``wide`` at 26: 0.21 → 0.22).
+GOG_GAIN_PRIOR = 8.0
+
+
+def gog_family(*, shared: bool = False) -> Family:
+    """Return per-channel (gain, gamma) pairs, or one pair for the three channels (``shared``)."""
+    pairs = 1 if shared else 3
+
+    def per_channel(p: Vector) -> Vector:
+        return np.tile(p, 3) if shared else p
+
+    def drive(RGB: Vector, c: Vector, p: Vector) -> Vector:
+        q = per_channel(p)
+        gain, gamma = q[0::2], q[1::2]
+        return c + (1.0 - c) * np.maximum(gain * RGB + 1.0 - gain, 0.0) ** gamma
+
+    def curves(c: Vector, p: Vector) -> tuple[ToneCurve, ...]:
+        q = per_channel(p)
+        return tuple(GOGCurve(float(q[2 * i]), float(q[2 * i + 1]), float(c[i])) for i in range(3))
+
+    def penalty(p: Vector) -> Vector:
+        return GOG_GAIN_PRIOR * (p[0::2] - 1.0)
+
+    return Family(
+        "matrix-gog-shared" if shared else "matrix-gog",
+        2 * pairs,
+        lambda: np.tile([1.0, 2.2], pairs),
+        np.tile([0.5, 0.3], pairs),
+        np.tile([2.0, 6.0], pairs),
+        drive,
+        curves,
+        penalty,
+        penalty_grows_with_data=False,
+    )
+
+
+def shaper_family(knot_count: int, smoothness: float) -> Family:
+    """Return per-channel monotone shapers of ``knot_count`` local gammas each.
+
+    ``smoothness`` weighs the penalty on changes of the local gamma between neighbouring
+    knots.
+    """
+    knots = shaper_knots(knot_count)
+    K = knot_count
+
+    def drive(RGB: Vector, c: Vector, p: Vector) -> Vector:
+        out = np.empty_like(RGB)
+        for i in range(3):
+            curve = ShaperCurve(knots, tuple(p[i * K : (i + 1) * K]), 0.0)
+            out[:, i] = curve._g(np.clip(RGB[:, i], 0.0, 1.0))
+        return c + (1.0 - c) * out
+
+    def curves(c: Vector, p: Vector) -> tuple[ToneCurve, ...]:
+        return tuple(
+            ShaperCurve(knots, tuple(float(v) for v in p[i * K : (i + 1) * K]), float(c[i]))
+            for i in range(3)
+        )
+
+    def penalty(p: Vector) -> Vector:
+        slopes = p.reshape(3, K)
+        return smoothness * np.diff(slopes, axis=1).ravel()
+
+    return Family(
+        "matrix-shaper",
+        3 * K,
+        lambda: np.full(3 * K, 2.2),
+        np.full(3 * K, 0.2),
+        np.full(3 * K, 8.0),
+        drive,
+        curves,
+        penalty,
+    )
