@@ -21,7 +21,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from drivers.base import Clock
 from drivers.clock import SimulatedClock
@@ -31,6 +31,11 @@ from drivers.sim.wire_base import ReadingSource, WireProtocol
 from drivers.sim.wire_cr import CRWire
 from drivers.sim.wire_k10 import K10Wire
 from drivers.sim.wire_specbos import SpecbosWire
+
+if TYPE_CHECKING:
+    from drivers.sim.colorimeter import SimulatedColorimeter
+    from drivers.sim.display import SimulatedDisplay
+    from drivers.sim.generator import SimulatedPatternGenerator
 
 __all__ = [
     "GENERATOR_ENDPOINTS",
@@ -241,9 +246,27 @@ def start_simulation(
     ValueError
         For an unknown meter, display preset or generator, a bad fault or address.
     """
+    _check_options(display, generator, connect, listen)
+    if clock is None:
+        clock = SimulatedClock() if generator is None else ScaledClock(speed)
+    sim_display = shared_display(
+        display, clock=clock, pipeline_delay_s=pipeline_delay_s, response_time_s=response_time_s
+    )
+    colorimeter, in_process = _meter_and_generator(sim_display, seed, patch, window_percent)
+    endpoint = _start_endpoint(
+        generator, sim_display, connect, listen, drop_after, resolution, discovery
+    )
+    server = _pty_server(meter, colorimeter, speed, faults, endpoint)
+    return ServedSimulation(server.start(), sim_display, colorimeter, in_process, endpoint)
+
+
+def _check_options(
+    display: str,
+    generator: str | None,
+    connect: str | tuple[str, int] | None,
+    listen: str | tuple[str, int] | None,
+) -> None:
     from drivers.sim import DISPLAY_PRESETS
-    from drivers.sim.colorimeter import SimulatedColorimeter
-    from drivers.sim.generator import SimulatedPatternGenerator
 
     if display not in DISPLAY_PRESETS:
         raise ValueError(
@@ -257,25 +280,36 @@ def start_simulation(
         raise ValueError("--connect is for --generator resolve (the simulator is the client)")
     if listen is not None and generator != "pgenerator":
         raise ValueError("--listen is for --generator pgenerator (the simulator is the server)")
-    if clock is None:
-        clock = SimulatedClock() if generator is None else ScaledClock(speed)
-    sim_display = shared_display(
-        display, clock=clock, pipeline_delay_s=pipeline_delay_s, response_time_s=response_time_s
-    )
-    colorimeter = SimulatedColorimeter(sim_display, seed=seed, clock=clock)
-    in_process = SimulatedPatternGenerator(sim_display)
+
+
+def _meter_and_generator(
+    display: SimulatedDisplay, seed: int, patch: Sequence[float], window_percent: float
+) -> tuple[SimulatedColorimeter, SimulatedPatternGenerator]:
+    """Return the meter reading ``display`` and the in-process generator, ``patch`` settled."""
+    from drivers.sim.colorimeter import SimulatedColorimeter
+    from drivers.sim.generator import SimulatedPatternGenerator
+
+    colorimeter = SimulatedColorimeter(display, seed=seed, clock=display.clock)
+    in_process = SimulatedPatternGenerator(display)
     in_process.show(tuple(float(v) for v in patch), window_percent=window_percent)
-    sim_display.clock.sleep(sim_display.settle_time_s())  # the panel settles
-    endpoint = _start_endpoint(
-        generator, sim_display, connect, listen, drop_after, resolution, discovery
-    )
+    display.clock.sleep(display.settle_time_s())  # the panel settles
+    return colorimeter, in_process
+
+
+def _pty_server(
+    meter: str,
+    colorimeter: SimulatedColorimeter,
+    speed: float,
+    faults: Iterable[Fault | str],
+    endpoint: Any,
+) -> PtyServer:
+    """Return the pty server of ``meter``; a failure closes the generator endpoint."""
     try:
-        server = PtyServer(make_wire(meter, colorimeter), speed=speed, faults=faults)
+        return PtyServer(make_wire(meter, colorimeter), speed=speed, faults=faults)
     except BaseException:
         if endpoint is not None:
             endpoint.close()
         raise
-    return ServedSimulation(server.start(), sim_display, colorimeter, in_process, endpoint)
 
 
 def _start_endpoint(
