@@ -22,8 +22,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from calib.pipeline import fit_readings  # noqa: E402
-from calib.session import CalibrateSettings, measure  # noqa: E402
+from calib.calibrate import measure  # noqa: E402
+from calib.fit import fit_readings  # noqa: E402
+from calib.specs import run_specs  # noqa: E402
 from calib.verify import model_delta_E  # noqa: E402
 from drivers.sim import SimulatedDisplay  # noqa: E402
 
@@ -45,7 +46,7 @@ def truth(model, preset: str) -> tuple[float, float]:
 
 def row(preset: str, target: float | None, seed: int) -> str:
     with tempfile.TemporaryDirectory() as folder:
-        settings = CalibrateSettings(
+        settings = run_specs(
             output=Path(folder) / "x.icc",
             preset=preset,
             seed=seed,
@@ -68,7 +69,7 @@ def row(preset: str, target: float | None, seed: int) -> str:
     return (
         f"| {preset} | {'fixed plan' if target is None else target} | {seed} | "
         f"{int(fit.sum())} + {int((~fit).sum())} | {measured.measuring_time_s:.0f} | "
-        f"{result.model.method} | {result.report['heldout_dE2000']['mean']:.3f} | "
+        f"{result.model.method} | {result.report.heldout_dE2000['mean']:.3f} | "
         f"{mean:.3f} / {p95:.3f} | {stopped} | {compute_s:.0f} |"
     )
 

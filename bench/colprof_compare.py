@@ -183,10 +183,11 @@ def run_adaptive(work, preset, target, seed, timeout, eval_RGB, Lab_truth):
     same meter noise as the charts); the readings it kept go to a .ti3 that ``calib
     profile`` turns into the profile that is scored, as for the charts.
     """
-    from calib.session import CalibrateSettings, measure
+    from calib.calibrate import measure
+    from calib.specs import run_specs
 
     name = f"{preset}-adaptive-{target:g}-seed{seed}"
-    settings = CalibrateSettings(
+    settings = run_specs(
         output=work / f"{name}-journal.icc",
         preset=preset,
         seed=seed,
@@ -212,8 +213,7 @@ def run_adaptive(work, preset, target, seed, timeout, eval_RGB, Lab_truth):
 
 def inprocess_fit_s(ti3_path, model, out_path):
     """Seconds for what ``calib profile`` does minus start-up, imports and gamut report."""
-    from calib.commands.profile import file_scale_readings
-    from calib.pipeline import fit_readings
+    from calib.fit import file_scale_readings, fit_readings
     from profiles.argyll import read_ti3
     from profiles.icc import write_profile
 

@@ -10,32 +10,23 @@ so it is only as good as those assumptions.
 from __future__ import annotations
 
 import dataclasses
-import logging
 import tempfile
 from pathlib import Path
 
-import click
-
 from calib.adaptive import start_set
+from calib.estimate import nominal_estimate_line
 from calib.patches import LUT_PLAN_FIT_PATCHES, make_plan
-from calib.session import CalibrateSettings, measure
+from calib.progress import quiet
+from calib.specs import JournalSpec, RunSpecs
 
-__all__ = ["NOMINAL_READING_TIME_S", "dry_run_lines", "print_dry_run"]
-
-#: Rough time of one reading of a mid-grey patch, s, for a real meter's estimate (longer in
-#: the dark). K-10: averages several 1/8 s readings; CR: ~1 s auto exposure; specbos: ~1 s
-#: integration plus transfer.
-NOMINAL_READING_TIME_S = {"k10": 0.5, "cr": 1.0, "specbos": 1.5}
-
-#: Settle wait assumed for a real meter when --settle is not given (it is measured then).
-NOMINAL_SETTLE_S = 0.3
+__all__ = ["dry_run_lines"]
 
 
-def _fixed_plan_lines(settings: CalibrateSettings) -> tuple[list[str], int]:
-    plan = make_plan(settings.plan_spec())
+def _fixed_plan_lines(specs: RunSpecs) -> tuple[list[str], int]:
+    plan = make_plan(specs.plan.plan_spec())
     fit, verify = int(plan.mask("fit").sum()), int(plan.mask("verify").sum())
-    if settings.chart is not None:
-        return [f"Plan           the {len(plan)} patches of {settings.chart}"], len(plan)
+    if specs.plan.chart is not None:
+        return [f"Plan           the {len(plan)} patches of {specs.plan.chart}"], len(plan)
     spec = plan.spec
     lines = [
         f"Plan           {len(plan)} patches: {fit} to fit (white ×{spec.white_repeats}, "
@@ -51,8 +42,8 @@ def _fixed_plan_lines(settings: CalibrateSettings) -> tuple[list[str], int]:
     return lines, len(plan)
 
 
-def _adaptive_lines(settings: CalibrateSettings) -> tuple[list[str], int, int]:
-    spec = settings.adaptive_spec()
+def _adaptive_lines(specs: RunSpecs) -> tuple[list[str], int, int]:
+    spec = specs.plan.adaptive_spec()
     first = len(start_set(spec.seed))
     target = (
         "none"
@@ -74,50 +65,30 @@ def _adaptive_lines(settings: CalibrateSettings) -> tuple[list[str], int, int]:
     )
 
 
-def dry_run_lines(settings: CalibrateSettings) -> list[str]:
-    """Return the lines ``--dry-run`` prints for these settings."""
-    if settings.adaptive:
-        lines, low, high = _adaptive_lines(settings)
+def dry_run_lines(specs: RunSpecs) -> list[str]:
+    """Return the lines ``--dry-run`` prints for these specs."""
+    if specs.plan.adaptive:
+        lines, low, high = _adaptive_lines(specs)
     else:
-        lines, count = _fixed_plan_lines(settings)
+        lines, count = _fixed_plan_lines(specs)
         low = high = count
-    if settings.meter == "sim":
-        with tempfile.TemporaryDirectory(prefix="tristim-dry-run-") as folder:
-            trial = dataclasses.replace(
-                settings,
-                output=Path(folder) / "dry.icc",
-                journal=None,
-                resume=None,
-                sim_stop_after=None,
-            )
-            logging.disable(logging.INFO)  # the trial's progress is not this run's
-            try:
-                result = measure(trial)
-            finally:
-                logging.disable(logging.NOTSET)
-        fit = int(result.plan.mask("fit").sum())
-        lines.append(
-            f"Estimate       {result.measuring_time_s:.0f} s of measuring for {len(result.plan)} "
-            f"patches ({fit} fitted): the same run on the simulated display '{settings.preset}'"
+    if specs.devices.meter != "sim":
+        meter = specs.devices.meter
+        return [*lines, nominal_estimate_line(meter, specs.devices.settle_time_s, low, high)]
+    from calib.calibrate import measure
+
+    with tempfile.TemporaryDirectory(prefix="tristim-dry-run-") as folder:
+        trial = dataclasses.replace(
+            specs,
+            journal=JournalSpec(output=Path(folder) / "dry.icc"),
+            devices=dataclasses.replace(specs.devices, stop_after=None),
         )
-        return lines
-    reading_s = NOMINAL_READING_TIME_S.get(settings.meter, 1.0)
-    settle_s = NOMINAL_SETTLE_S if settings.measure_settle else settings.settle_time_s
-    per_patch_s = reading_s + settle_s
-    span = (
-        f"{low * per_patch_s:.0f} s"
-        if low == high
-        else (f"{low * per_patch_s:.0f}–{high * per_patch_s:.0f} s")
-    )
+        with quiet():  # the trial's notices are not this run's
+            result = measure(trial)
+    fit = int(result.plan.mask("fit").sum())
     lines.append(
-        f"Estimate       {span} for {low if low == high else f'{low}–{high}'} patches, "
-        f"assuming {settle_s:g} s settle and {reading_s:g} s per reading for {settings.meter} "
-        "(more in the dark; the settle time is measured at the start unless --settle is given)"
+        f"Estimate       {result.measuring_time_s:.0f} s of measuring for {len(result.plan)} "
+        f"patches ({fit} fitted): the same run on the simulated display "
+        f"'{specs.devices.preset}'"
     )
     return lines
-
-
-def print_dry_run(settings: CalibrateSettings) -> None:
-    """Print :func:`dry_run_lines`."""
-    for line in dry_run_lines(settings):
-        click.echo(line)

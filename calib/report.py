@@ -1,18 +1,28 @@
 """The display report: what was fitted, how well (held out), and the gamut.
 
-Builds a JSON-ready dict from records and formats it for people; no device
-I/O and no printing here.
+Builds the :class:`calib.records.FitReport` of a fitted model and formats the records for
+people; no device I/O and no printing here.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from calib.colorimetry import CCT_K, xy_from_XYZ
+from calib.records import CalibrationReport, FitReport
 
-__all__ = ["display_report", "format_display_report"]
+if TYPE_CHECKING:
+    from calib.model.base import DisplayModel
+    from calib.verify import ModelChoice
+
+__all__ = [
+    "adaptive_line",
+    "display_report",
+    "format_calibration_report",
+    "format_display_report",
+]
 
 
 def _round(value: float, digits: int = 4) -> float:
@@ -24,18 +34,19 @@ def _rounded(stats: dict[str, Any]) -> dict[str, Any]:
 
 
 def display_report(
-    model,
+    model: DisplayModel,
     *,
     requested_model: str,
     heldout: dict[str, Any],
     fit: dict[str, Any],
-    choice=None,
-    extra: dict[str, Any] | None = None,
-) -> dict[str, Any]:
-    """Return the report of a fitted matrix display model.
+    choice: ModelChoice | None = None,
+    warnings: tuple[str, ...] = (),
+) -> FitReport:
+    """Return the report of a fitted display model.
 
     ``heldout`` and ``fit`` are ΔE2000 statistics (mean, p95, max, count) with
-    a ``method`` entry saying where the held-out patches came from.
+    a ``method`` entry saying where the held-out patches came from; ``warnings`` follow
+    the model's own notes.
     """
     white = model.white_XYZ_cd_m2
     black = model.black_XYZ_cd_m2
@@ -46,38 +57,42 @@ def display_report(
     grey_Y = model.XYZ_cd_m2(np.full(3, 0.5))[1]
     relative_mid = (grey_Y - black[1]) / (white[1] - black[1])
     effective_gamma = np.log(relative_mid) / np.log(0.5) if relative_mid > 0 else float("nan")
-    report: dict[str, Any] = {
-        "model": model.method,
-        "model_requested": requested_model,
-        "primaries_xy": primaries,
-        "white": {
-            "xy": [_round(v) for v in xy_from_XYZ(white)],
-            "CCT_K": _round(CCT_K(white), 1),
-            "luminance_cd_m2": _round(white[1], 3),
-        },
-        "black_cd_m2": _round(black[1], 5),
-        "contrast": _round(white[1] / black[1], 1) if black[1] > 0 else None,
-        "effective_gamma": _round(effective_gamma, 3),
-        "curves": model.describe_curves(),
-        "heldout_dE2000": _rounded(heldout),
-        "fit_dE2000": _rounded(fit),
-    }
+    model_choice = None
     if choice is not None:
-        report["model_choice"] = {
+        model_choice = {
             "reason": choice.reason,
             "candidates_cv_dE2000": {
                 name: _rounded(stats) for name, stats in choice.candidates.items()
             },
         }
-    if model.notes:
-        report["warnings"] = list(model.notes)
-    if extra:
-        report.update(extra)
-    return report
+    return FitReport(
+        model=model.method,
+        model_requested=requested_model,
+        primaries_xy=primaries,
+        white={
+            "xy": [_round(v) for v in xy_from_XYZ(white)],
+            "CCT_K": _round(CCT_K(white), 1),
+            "luminance_cd_m2": _round(white[1], 3),
+        },
+        black_cd_m2=_round(black[1], 5),
+        contrast=_round(white[1] / black[1], 1) if black[1] > 0 else None,
+        effective_gamma=_round(effective_gamma, 3),
+        curves=model.describe_curves(),
+        heldout_dE2000=_rounded(heldout),
+        fit_dE2000=_rounded(fit),
+        model_choice=model_choice,
+        warnings=tuple(model.notes) + tuple(warnings),
+    )
 
 
-def format_display_report(report: dict[str, Any]) -> str:
-    """Format :func:`display_report` output for a terminal."""
+def format_display_report(report: FitReport, warnings: tuple[str, ...] | None = None) -> str:
+    """Format a :class:`FitReport` for a terminal (with ``warnings``: those instead)."""
+    return "\n".join(
+        _display_lines(report.to_json(), report.warnings if warnings is None else warnings)
+    )
+
+
+def _display_lines(report: dict[str, Any], warnings: tuple[str, ...]) -> list[str]:
     lines = []
     lines.append(f"Model          {report['model']} (requested: {report['model_requested']})")
     if "model_choice" in report:
@@ -112,6 +127,36 @@ def format_display_report(report: dict[str, Any]) -> str:
         f"ΔE2000 self-fit mean {fit['mean']:.3f}  p95 {fit['p95']:.3f}  max {fit['max']:.3f}"
         f"  ({fit['count']} fitted patches; optimistic)"
     )
-    for warning in report.get("warnings", []):
+    for warning in warnings:
         lines.append(f"Warning        {warning}")
+    return lines
+
+
+def adaptive_line(summary: dict[str, Any], fitted: int) -> str:
+    """Return the one line that says how an adaptive run ended."""
+    reread = summary["rereads"]
+    rounds = len(summary["rounds"])
+    return (
+        f"Adaptive       {fitted} patches fitted, {rounds} round{'s' * (rounds != 1)}; "
+        f"{summary['stopped_because']}; {reread} reading{'s' * (reread != 1)} re-read"
+    )
+
+
+def format_calibration_report(report: CalibrationReport) -> str:
+    """Format the whole report of ``calib calibrate`` (live) or ``calib profile`` (a file)."""
+    from calib.gamut import format_gamut_report
+
+    lines = [format_display_report(report.fit, report.all_warnings)]
+    lines.append(format_gamut_report(report.gamut))
+    if report.measuring_time_s is None:  # from a file
+        lines.append(f"Profile        {report.profile}")
+        return "\n".join(lines)
+    if report.adaptive is not None:
+        lines.append(adaptive_line(report.adaptive, report.patches.fit))
+    lines.append(
+        f"Measured       {report.patches.measured} patches in "
+        f"{report.measuring_time_s:.1f} s of instrument time"
+    )
+    lines.append(f"Measurements   {report.measurements}")
+    lines.append(f"Profile        {report.profile}")
     return "\n".join(lines)

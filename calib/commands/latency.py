@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import json
+from typing import Any
 
 import click
 
-from calib.commands.calibrate import device_options, terminal_prompt
+from calib.commands.options import device_options, terminal_prompt
 
 
 @click.command("latency")
@@ -55,7 +56,7 @@ def command(
     tolerance: float,
     max_wait_s: float,
     as_json: bool,
-    **options,
+    **options: Any,
 ) -> None:
     """Switch between a dark and a bright patch and read the meter until it is stable.
 
@@ -63,18 +64,19 @@ def command(
     times and the settle time that calibrate waits after each patch (and measures the
     same way when no --settle is given).
     """
+    from calib.devices import open_devices, resolved_pattern
     from calib.errors import CalibError
+    from calib.records import Timing
+    from calib.specs import DeviceSpec
     from calib.timing.latency import format_latency, measure_latency
-    from calib.session import CalibrateSettings, open_devices
 
-    options["bit_depth"] = int(options["bit_depth"])
-    settings = CalibrateSettings.from_options(options)
-    if settings.pattern == "manual" or (settings.pattern == "auto" and not _automatic(settings)):
+    spec = DeviceSpec(**options)
+    if resolved_pattern(spec) == "manual":
         raise CalibError(
             "calib latency needs a pattern generator it drives (sim, window, resolve or "
             "pgenerator), not --pattern manual"
         )
-    devices = open_devices(settings, ask=terminal_prompt())
+    devices, _ = open_devices(spec, ask=terminal_prompt(), timing=Timing())
     try:
         result = measure_latency(
             devices.generator,
@@ -85,7 +87,7 @@ def command(
             cycles=cycles,
             tolerance=tolerance,
             max_wait_s=max_wait_s,
-            bit_depth=settings.bit_depth,
+            bit_depth=spec.bit_depth,
             progress=None if as_json else lambda text: click.echo(text, err=True),
         )
     finally:
@@ -96,7 +98,3 @@ def command(
         click.echo(json.dumps(report))
     else:
         click.echo(format_latency(result))
-
-
-def _automatic(settings) -> bool:
-    return settings.meter == "sim" or settings.listen is not None or settings.connect is not None

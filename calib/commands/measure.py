@@ -5,16 +5,12 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import click
 
-from calib.commands.calibrate import (
-    adaptive_line,
-    device_options,
-    interrupted,
-    plan_options,
-    terminal_prompt,
-)
+from calib.commands.calibrate import interrupted
+from calib.commands.options import click_progress, device_options, plan_options, terminal_prompt
 
 
 @click.command("measure")
@@ -31,34 +27,38 @@ from calib.commands.calibrate import (
 @device_options
 @plan_options
 @click.option("--json", "as_json", is_flag=True, help="Print a summary as one JSON object.")
-def command(chart: Path | None, output: Path | None, **options) -> None:
+def command(
+    chart: Path | None, output: Path | None, as_json: bool, dry_run: bool, **options: Any
+) -> None:
     """Measure the patches of CHART (an ArgyllCMS .ti1) and write an ArgyllCMS .ti3.
 
     Without CHART, measures the default calibration plan, or with --accuracy or
     --time-budget measures adaptively. The result feeds ``calib profile`` or
     ArgyllCMS ``colprof``.
     """
-    from calib.session import CalibrateSettings, measure
-    from profiles.argyll import write_ti3
+    from calib.report import adaptive_line
+    from calib.specs import specs_from_options
 
     if output is None:
         output = chart.with_suffix(".ti3") if chart is not None else Path("measurements.ti3")
-    options["bit_depth"] = int(options["bit_depth"])
-    settings = CalibrateSettings.from_options(
-        options | {"output": output, "chart": chart, "command": "measure"}
-    )
-    if chart is not None and (settings.accuracy is not None or settings.time_budget_s is not None):
+    if chart is not None and (
+        options["accuracy"] is not None or options["time_budget_s"] is not None
+    ):
         raise click.UsageError("--accuracy and --time-budget measure adaptively: not with a CHART")
-    if options["dry_run"]:
-        from calib.dry_run import print_dry_run
+    specs = specs_from_options(options, output=output, chart=chart, command="measure")
+    if dry_run:
+        from calib.dry_run import dry_run_lines
 
-        print_dry_run(settings)
+        click.echo("\n".join(dry_run_lines(specs)))
         return
-    show_progress = sys.stderr.isatty() and not options["as_json"]
+    from calib.calibrate import measure
+    from profiles.argyll import write_ti3
+
+    progress = click_progress(sys.stderr.isatty() and not as_json)
     try:
-        result = measure(settings, show_progress=show_progress, ask=terminal_prompt())
+        result = measure(specs, progress=progress, ask=terminal_prompt())
     except KeyboardInterrupt:
-        interrupted(settings)
+        interrupted(specs.journal)
     write_ti3(
         output,
         result.plan.RGB,
@@ -67,7 +67,7 @@ def command(chart: Path | None, output: Path | None, **options) -> None:
         instrument=result.instrument,
         description="tristim measurements",
     )
-    summary = {
+    summary: dict[str, Any] = {
         "measurements": str(output),
         "journal": str(result.journal),
         "patches": len(result.plan),
@@ -78,14 +78,14 @@ def command(chart: Path | None, output: Path | None, **options) -> None:
     }
     if result.adaptive is not None:
         summary["adaptive"] = result.adaptive.summary()
-    if options["as_json"]:
+    if as_json:
         click.echo(json.dumps(summary))
-    else:
-        click.echo(
-            f"Measured {result.measured} of {len(result.plan)} patches in "
-            f"{result.measuring_time_s:.1f} s of instrument time with {result.instrument}"
-        )
-        if result.adaptive is not None:
-            fitted = int(result.plan.mask("fit").sum())
-            click.echo(adaptive_line(summary["adaptive"], fitted))
-        click.echo(f"Measurements   {output}")
+        return
+    click.echo(
+        f"Measured {result.measured} of {len(result.plan)} patches in "
+        f"{result.measuring_time_s:.1f} s of instrument time with {result.instrument}"
+    )
+    if result.adaptive is not None:
+        fitted = int(result.plan.mask("fit").sum())
+        click.echo(adaptive_line(summary["adaptive"], fitted))
+    click.echo(f"Measurements   {output}")

@@ -1,14 +1,65 @@
-"""Options shared by several commands, built from the registries."""
+"""Options shared by several commands; every choice list comes from its registry's keys.
+
+``--meter`` from :data:`drivers.registry.COLORIMETERS`, ``--pattern`` from
+:data:`drivers.generators.registry.GENERATORS`, ``--display`` from
+:data:`drivers.sim.presets.DISPLAY_PRESETS`, ``--model`` from
+:data:`calib.model.DISPLAY_MODEL_METHODS` and ``--vs`` from
+:data:`calib.gamut.references.REFERENCE_COLOURSPACES`. None of these imports numpy, so a
+command's ``--help`` stays quick.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import logging
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any, TypeVar
+
 import click
 
-MODEL_NAMES = ("auto", "matrix-gamma", "matrix-gog-shared", "matrix-gog", "matrix-shaper", "lut")
-REFERENCE_NAMES = ("srgb", "display-p3", "adobe-rgb", "rec2020", "dci-p3")
+from calib.devices import PATTERN_NAMES
+from calib.gamut.references import REFERENCE_COLOURSPACES, parse_references
+from calib.model import MODEL_CHOICES
+from drivers.registry import COLORIMETERS
+from drivers.sim.presets import DISPLAY_PRESETS
+
+__all__ = [
+    "METER_NAMES",
+    "MODEL_NAMES",
+    "PATTERN_NAMES",
+    "REFERENCE_NAMES",
+    "SIM_PRESETS",
+    "click_progress",
+    "device_options",
+    "icc_version_option",
+    "json_option",
+    "model_option",
+    "plan_options",
+    "references_from",
+    "showing_notices",
+    "terminal_prompt",
+    "vs_option",
+]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+#: ``sim`` (the built-in simulator) and the serial colorimeter drivers.
+METER_NAMES = ("sim", *COLORIMETERS)
+SIM_PRESETS = tuple(DISPLAY_PRESETS)
+MODEL_NAMES = MODEL_CHOICES
+REFERENCE_NAMES = tuple(REFERENCE_COLOURSPACES)
 
 
-def model_option(function):
+def _apply(function: F, decorators: list[Callable[[F], F]]) -> F:
+    for decorator in reversed(decorators):
+        function = decorator(function)
+    return function
+
+
+def model_option(function: F) -> F:
     return click.option(
         "--model",
         "model",
@@ -19,7 +70,7 @@ def model_option(function):
     )(function)
 
 
-def icc_version_option(function):
+def icc_version_option(function: F) -> F:
     return click.option(
         "--icc-version",
         type=click.Choice(["2", "4"]),
@@ -29,13 +80,13 @@ def icc_version_option(function):
     )(function)
 
 
-def json_option(function):
+def json_option(function: F) -> F:
     return click.option(
         "--json", "as_json", is_flag=True, help="Print the report as one JSON object."
     )(function)
 
 
-def vs_option(function):
+def vs_option(function: F) -> F:
     return click.option(
         "--vs",
         "references",
@@ -46,13 +97,241 @@ def vs_option(function):
     )(function)
 
 
-def parse_references(text: str) -> tuple[str, ...]:
-    names = tuple(name.strip().lower() for name in text.split(",") if name.strip())
-    unknown = [n for n in names if n not in REFERENCE_NAMES]
-    if unknown or not names:
-        raise click.BadParameter(
-            f"unknown reference {', '.join(unknown) or text!r}: "
-            f"choose from {', '.join(REFERENCE_NAMES)}",
-            param_hint="--vs",
-        )
-    return names
+def references_from(text: str) -> tuple[str, ...]:
+    """Return the ``--vs`` names, or raise the usage error that names the bad one."""
+    from calib.errors import CalibError
+
+    try:
+        return parse_references(text)
+    except CalibError as exc:
+        raise click.BadParameter(str(exc), param_hint="--vs") from None
+
+
+def _device_decorators() -> list[Callable[[F], F]]:
+    return [
+        click.option(
+            "--meter",
+            type=click.Choice(METER_NAMES),
+            default="sim",
+            show_default=True,
+            help="Meter: sim (the built-in simulator) or a serial colorimeter driver.",
+        ),
+        click.option("--port", default=None, help="Serial port (or pyserial URL) of the meter."),
+        click.option(
+            "--pattern",
+            type=click.Choice(PATTERN_NAMES),
+            default="auto",
+            show_default=True,
+            help="Pattern generator: sim (with --meter sim); with a real meter window (a "
+            "window on this machine's screen), resolve (a Resolve-protocol generator such as "
+            "PGenerator, dogegen or Resolve connects to --listen), pgenerator (connect to a "
+            "PGenerator at --connect) or manual (you show each patch). auto: sim, resolve "
+            "with --listen, pgenerator with --connect, else manual.",
+        ),
+        click.option(
+            "--listen",
+            metavar="HOST:PORT",
+            default=None,
+            help="Where --pattern resolve listens for the generator [127.0.0.1:20002]; "
+            "0.0.0.0:20002 accepts generators on other machines.",
+        ),
+        click.option(
+            "--connect",
+            metavar="HOST[:PORT]",
+            default=None,
+            help="The PGenerator for --pattern pgenerator [port 85]; without it, UDP "
+            "discovery looks for one on the network.",
+        ),
+        click.option(
+            "--generator-timeout",
+            "generator_timeout_s",
+            type=click.FloatRange(min=0.0, min_open=True),
+            default=30.0,
+            show_default=True,
+            help="How long to wait for the Resolve client to connect, or a PGenerator reply, s.",
+        ),
+        click.option(
+            "--patch-size",
+            "window_percent",
+            type=click.FloatRange(min=0.0, max=100.0, min_open=True),
+            default=100.0,
+            show_default=True,
+            help="Patch area, percent of the screen (100 = full field, e.g. 10 for OLED).",
+        ),
+        click.option(
+            "--background",
+            type=click.FloatRange(min=0.0, max=1.0),
+            default=0.0,
+            show_default=True,
+            help="Grey level around a patch smaller than the screen, 0..1.",
+        ),
+        click.option(
+            "--windowed",
+            is_flag=True,
+            help="--pattern window: a normal window instead of full screen.",
+        ),
+        click.option(
+            "--window-screen",
+            metavar="DISPLAY",
+            default=None,
+            help="--pattern window: X display and screen to show on, e.g. :0.1 [$DISPLAY].",
+        ),
+        click.option(
+            "--window-geometry",
+            metavar="WxH+X+Y",
+            default=None,
+            help="--pattern window: the area to cover (one monitor of several, e.g. "
+            "1920x1080+1920+0), or with --windowed the window's size and place.",
+        ),
+        click.option(
+            "--display",
+            "preset",
+            type=click.Choice(SIM_PRESETS),
+            default="ips",
+            show_default=True,
+            help="Simulated display preset (with --meter sim).",
+        ),
+        click.option("--seed", default=0, show_default=True, help="Seed of simulator and patches."),
+        click.option(
+            "--bit-depth",
+            type=click.Choice(["8", "10"]),
+            default="8",
+            show_default=True,
+            callback=lambda ctx, param, value: int(value),
+        ),
+    ]
+
+
+def _run_decorators() -> list[Callable[[F], F]]:
+    return [
+        click.option(
+            "--settle",
+            "settle_time_s",
+            default=None,
+            type=click.FloatRange(min=0.0),
+            help="Wait S after every patch change before reading [default: measure the "
+            "display's response at the start, as calib latency does, then size each wait "
+            "by its jump and order the patches so that big jumps are rare; 0.2 with "
+            "--pattern manual].",
+        ),
+        click.option(
+            "--journal",
+            type=click.Path(dir_okay=False, path_type=Path),
+            default=None,
+            help="Journal of readings (default: OUTPUT with .journal.ti3).",
+        ),
+        click.option(
+            "--resume",
+            type=click.Path(dir_okay=False, exists=True, path_type=Path),
+            default=None,
+            help="Continue the interrupted run recorded in this journal.",
+        ),
+        click.option("--sim-stop-after", type=int, default=None, hidden=True),
+        click.option(
+            "--sim-stop-kind",
+            type=click.Choice(["interrupt", "unplug"]),
+            default="unplug",
+            hidden=True,
+        ),
+    ]
+
+
+def device_options(function: F | None = None, *, run_options: bool = True) -> F | Callable[[F], F]:
+    """--meter, --port, --pattern and the generators' options, --display, --seed,
+    --bit-depth; with ``run_options`` also --settle, --journal, --resume.
+
+    Use as ``@device_options`` or ``@device_options(run_options=False)``. The command
+    also shows the notices of the generators, the latency measurement and the run (their
+    INFO log lines) on stderr.
+    """
+    if function is None:
+        return lambda f: device_options(f, run_options=run_options)  # type: ignore[return-value]
+    decorators = _device_decorators() + (_run_decorators() if run_options else [])
+    return _apply(showing_notices(function), decorators)
+
+
+def showing_notices(command: F) -> F:
+    """Show the INFO notices of ``calib`` and ``drivers`` on stderr while ``command`` runs
+    (waiting for a client, the settle time measured, a dropped connection, a plan grown)."""
+    from calib.progress import notice_handler
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        if logging.getLogger().handlers:  # --debug: everything is shown already
+            return command(*args, **kwargs)
+        with notice_handler(sys.stderr):
+            return command(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
+
+
+def plan_options(function: F) -> F:
+    """--patches, --ramp-steps, --grey-steps, --verify, --accuracy, --time-budget, --dry-run."""
+    return _apply(
+        function,
+        [
+            click.option(
+                "--patches",
+                type=click.IntRange(min=0),
+                default=None,
+                help="Fixed plan: space-filling patches to fit [32]. Adaptive: the most "
+                "fitting patches to measure [300].",
+            ),
+            click.option(
+                "--ramp-steps", default=6, show_default=True, help="Steps of each primary ramp."
+            ),
+            click.option(
+                "--grey-steps", default=9, show_default=True, help="Steps of the grey ramp."
+            ),
+            click.option(
+                "--verify",
+                type=click.IntRange(min=0),
+                default=None,
+                help="Verification patches, held out and never fitted [32; adaptive 16].",
+            ),
+            click.option(
+                "--accuracy",
+                type=click.FloatRange(min=0.0, min_open=True),
+                default=None,
+                metavar="DE",
+                help="Measure adaptively until the chosen model cross-validates at this mean "
+                "ΔE2000 (or --patches / --time-budget runs out, or more patches stop helping).",
+            ),
+            click.option(
+                "--time-budget",
+                "time_budget_s",
+                type=click.FloatRange(min=0.0, min_open=True),
+                default=None,
+                metavar="S",
+                help="Measure adaptively for at most S seconds of fitting patches (the "
+                "verification patches come after).",
+            ),
+            click.option(
+                "--dry-run",
+                is_flag=True,
+                help="Print the plan and the estimated measuring time, and measure nothing.",
+            ),
+        ],
+    )
+
+
+def terminal_prompt() -> Callable[[str], None] | None:
+    """Return a callback that asks at the terminal, or None without one."""
+    if not sys.stdin.isatty():
+        return None
+
+    def ask(text: str) -> None:
+        click.prompt(text, default="", show_default=False, prompt_suffix=" ", err=True)
+
+    return ask
+
+
+@contextlib.contextmanager
+def _bar(total: int) -> Iterator[Callable[[int], None]]:
+    with click.progressbar(length=total, label="Measuring", show_eta=True) as bar:
+        yield bar.update
+
+
+def click_progress(enabled: bool) -> Callable[[int], contextlib.AbstractContextManager[Any]] | None:
+    """Return the progress bar a run shows on stderr, or None when it shows none."""
+    return _bar if enabled else None

@@ -69,7 +69,7 @@ def command(measurements, preset, models, patch_counts, out_dir, seed, as_json) 
                 f"not a list of whole numbers: {patch_counts!r}", param_hint="--patch-counts"
             ) from None
     if measurements is not None:
-        from calib.commands.profile import file_scale_readings
+        from calib.fit import file_scale_readings
         from profiles.argyll import read_ti3
 
         ti3 = read_ti3(measurements)

@@ -12,18 +12,20 @@ import numpy as np
 import pytest
 
 from calib.adaptive import (
+    SUSPECT_SUFFIX,
     AdaptiveSpec,
     ReadingCheck,
     measure_adaptively,
     start_set,
 )
-from calib.adaptive_run import SUSPECT_SUFFIX
+from calib.calibrate import measure, run_calibration
+from calib.devices import Devices
 from calib.errors import CalibError
+from calib.fit import fit_readings
 from calib.model import fit_display_model
 from calib.model.checks import is_additive, worst_mixing_error
-from calib.pipeline import fit_readings
 from calib.sequence import Runner
-from calib.session import CalibrateSettings, Devices, measure, run_calibration
+from calib.specs import RunSpecs, run_specs
 from calib.verify import model_delta_E
 from drivers.sim import SimulatedDisplay, make_simulation
 from drivers.sim.unplug import GlitchAt
@@ -136,9 +138,9 @@ def test_reading_check_flags_readings_far_from_the_fit() -> None:
     assert check.is_suspect(patch, np.array([np.nan, 1.0, 1.0]))
 
 
-def adaptive_settings(tmp_path: Path, **extra) -> CalibrateSettings:
+def adaptive_settings(tmp_path: Path, **extra) -> RunSpecs:
     options = {"output": tmp_path / "a.icc", "accuracy": 0.35, "settle_time_s": 0.3} | extra
-    return CalibrateSettings(**options)
+    return run_specs(**options)
 
 
 def test_a_glitch_is_read_again_and_both_readings_are_journalled(tmp_path: Path) -> None:
@@ -148,7 +150,7 @@ def test_a_glitch_is_read_again_and_both_readings_are_journalled(tmp_path: Path)
     devices = Devices(generator, glitching, display.clock)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        report = run_calibration(settings, devices=devices)
+        report = run_calibration(settings, devices=devices).to_json()
     assert report["adaptive"]["rereads"] == 1
     journal = read_ti3(tmp_path / "a.journal.ti3")
     suspects = [i for i in journal.sample_ids if i.endswith(SUSPECT_SUFFIX)]
@@ -170,7 +172,7 @@ def test_an_interrupted_adaptive_run_resumes_from_its_journal(tmp_path: Path) ->
     journal = tmp_path / "a.journal.ti3"
     held = read_ti3(journal, allow_incomplete=True)
     assert len(held.sample_ids) == 30 and "TRISTIM_ADAPTIVE" in held.keywords
-    resumed = measure(CalibrateSettings(output=tmp_path / "a.icc", resume=journal))
+    resumed = measure(run_specs(output=tmp_path / "a.icc", resume=journal))
     assert resumed.adaptive is not None
     assert resumed.from_journal == 30
     assert resumed.measured == len(resumed.plan) - 30

@@ -9,7 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from calib.session import CalibrateSettings, run_calibration
+from calib.calibrate import run_calibration
+from calib.specs import run_specs
 from drivers.sim import SimulatedDisplay
 from profiles.argyll import read_ti3
 
@@ -50,8 +51,8 @@ def test_calibrate_text_report(tmp_path):
 
 
 def test_profile_matches_simulated_truth(tmp_path):
-    settings = CalibrateSettings(output=tmp_path / "p.icc", preset="ips", seed=3)
-    report = run_calibration(settings)
+    settings = run_specs(output=tmp_path / "p.icc", preset="ips", seed=3)
+    report = run_calibration(settings).to_json()
     from profiles import lcms
 
     display = SimulatedDisplay("ips")
@@ -77,14 +78,14 @@ def test_profile_matches_simulated_truth(tmp_path):
 def test_heldout_error_predicts_fresh_readings_of_new_patches(tmp_path, preset):
     """The held-out mean ΔE2000 is within a third of the error on fresh readings."""
     from calib.colorimetry import D50_XYZ, XYZ_to_Lab_relative, delta_E2000
+    from calib.devices import Devices
     from calib.sequence import Runner
-    from calib.session import Devices
     from drivers.sim import SimulatedColorimeter, SimulatedPatternGenerator, make_simulation
     from profiles.icc import read_profile
 
     display, meter, generator = make_simulation(preset, seed=21)
-    settings = CalibrateSettings(output=tmp_path / "h.icc", preset=preset, seed=21)
-    report = run_calibration(settings, devices=Devices(generator, meter, display.clock))
+    settings = run_specs(output=tmp_path / "h.icc", preset=preset, seed=21)
+    report = run_calibration(settings, devices=Devices(generator, meter, display.clock)).to_json()
     profile = read_profile(tmp_path / "h.icc")
 
     fresh_meter = SimulatedColorimeter(display, seed=777)

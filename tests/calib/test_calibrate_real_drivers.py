@@ -11,7 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from calib.session import CalibrateSettings, Devices, run_calibration
+from calib.calibrate import run_calibration
+from calib.devices import Devices
+from calib.specs import run_specs
 from drivers.registry import open_colorimeter
 from drivers.sim.serve import start_simulation
 from profiles import lcms
@@ -22,10 +24,10 @@ def test_calibrate_through_a_real_driver(tmp_path, meter):
     with start_simulation(meter, display="ips", seed=5, speed=200.0) as served:
         driver = open_colorimeter(meter, served.path)
         devices = Devices(served.generator, driver, served.display.clock)
-        settings = CalibrateSettings(
+        settings = run_specs(
             output=tmp_path / "k.icc", meter=meter, port=served.path, patches=16, verify=12
         )
-        report = run_calibration(settings, devices=devices)
+        report = run_calibration(settings, devices=devices).to_json()
     assert report["meter"] == driver.identity
     assert report["patches"]["measured"] == report["patches"]["fit"] + report["patches"]["verify"]
     # the profile describes the served display: compare with its noise-free truth
@@ -51,10 +53,10 @@ def test_adaptive_calibration_through_a_real_driver(tmp_path):
     with start_simulation("k10", display="ips", seed=6, speed=200.0) as served:
         driver = open_colorimeter("k10", served.path)
         devices = Devices(served.generator, driver, served.display.clock)
-        settings = CalibrateSettings(
+        settings = run_specs(
             output=tmp_path / "a.icc", meter="k10", port=served.path, accuracy=0.5, verify=12
         )
-        report = run_calibration(settings, devices=devices)
+        report = run_calibration(settings, devices=devices).to_json()
     assert report["meter"] == driver.identity
     assert report["adaptive"]["stopped_because"].startswith("target reached")
     assert report["patches"]["fit"] <= 40 and report["patches"]["verify"] == 12

@@ -62,20 +62,6 @@ def test_missing_measurement_file_is_one_line(tmp_path):
     assert len(lines) == 1 and "missing.ti3" in lines[0]
 
 
-def test_meter_choices_are_the_driver_registry():
-    from calib.commands.calibrate import METER_NAMES
-    from drivers.registry import COLORIMETERS
-
-    assert METER_NAMES == ("sim", *COLORIMETERS)
-
-
-def test_model_choices_are_the_model_registry():
-    from calib.commands.options import MODEL_NAMES
-    from calib.model import DISPLAY_MODEL_METHODS
-
-    assert MODEL_NAMES == ("auto", *DISPLAY_MODEL_METHODS)
-
-
 def test_real_meter_without_port_is_one_line(tmp_path):
     result = run_calib("calibrate", "--meter", "k10", cwd=tmp_path)
     assert result.returncode != 0
@@ -83,8 +69,35 @@ def test_real_meter_without_port_is_one_line(tmp_path):
     assert "--port" in result.stderr
 
 
-def test_display_choices_are_the_simulator_presets():
-    from calib.commands.calibrate import SIM_PRESETS
-    from drivers.sim import DISPLAY_PRESETS
+def _registry_keys(option: str) -> tuple[str, ...]:
+    from calib.gamut.references import REFERENCE_COLOURSPACES
+    from calib.model import DISPLAY_MODEL_METHODS
+    from drivers.generators.registry import GENERATORS
+    from drivers.registry import COLORIMETERS
+    from drivers.sim.presets import DISPLAY_PRESETS
 
-    assert tuple(DISPLAY_PRESETS) == SIM_PRESETS
+    return {
+        "meter": ("sim", *COLORIMETERS),
+        "pattern": ("auto", *sorted(GENERATORS)),
+        "preset": tuple(DISPLAY_PRESETS),
+        "model": ("auto", *DISPLAY_MODEL_METHODS),
+        "references": tuple(REFERENCE_COLOURSPACES),
+    }[option]
+
+
+@pytest.mark.parametrize("command", ["calibrate", "measure", "latency", "profile"])
+def test_the_commands_offer_what_the_registries_hold(command: str) -> None:
+    """A driver, generator, preset, model or reference added to its registry is offered."""
+    import importlib
+
+    import click
+
+    params = {
+        p.name: p for p in importlib.import_module(f"calib.commands.{command}").command.params
+    }
+    for name, param in params.items():
+        if isinstance(param.type, click.Choice) and name in ("meter", "pattern", "preset", "model"):
+            assert tuple(param.type.choices) == _registry_keys(name), name
+    if "references" in params:
+        help_text = params["references"].help or ""
+        assert all(ref in help_text for ref in _registry_keys("references"))

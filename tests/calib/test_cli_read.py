@@ -98,7 +98,7 @@ def test_missing_port_is_a_one_line_error() -> None:
 
 def test_no_reply_is_a_one_line_error() -> None:
     wire = make_wire("k10", FixedSource(VALUES["k10"]))
-    with PtyServer(wire, speed=50.0, faults=["drop"]) as server:
+    with PtyServer(wire, speed=50.0, faults=["drop#1x2"]) as server:
         result = calib_read("--meter", "k10", "--port", server.path, "--timeout", "0.3")
     assert result.returncode == 1
     assert result.stderr.strip().splitlines() == [

@@ -192,15 +192,14 @@ def test_lut_mesh_converges(lut_profile):
 def test_our_lut_profile_of_a_non_additive_display(workdir, reference_gams):
     """A tristim `lut` profile (v2 mft2) of the simulated WOLED: ArgyllCMS agrees with its
     low sRGB coverage (white sub-pixel: saturated colours are dim beside white)."""
-    from calib.session import CalibrateSettings, run_calibration
+    from calib.calibrate import run_calibration
+    from calib.specs import run_specs
 
     path = workdir / "woled.icc"
-    settings = CalibrateSettings(
-        output=path, preset="woled", icc_version=2, settle_time_s=0.3, verify=8
-    )
+    settings = run_specs(output=path, preset="woled", icc_version=2, settle_time_s=0.3, verify=8)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        report = run_calibration(settings)
+        report = run_calibration(settings).to_json()
     assert report["model"] == "lut"
     ours = gamut.gamut_report(path, ("srgb",))
     assert ours["method"] == "mesh"

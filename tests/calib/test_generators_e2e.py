@@ -301,11 +301,3 @@ def test_generator_choices_that_cannot_work_are_one_line_errors(
     assert result.returncode == 1
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(message), result.stderr
-
-
-def test_pattern_choices_are_the_generator_registry() -> None:
-    from calib.commands.calibrate import PATTERN_NAMES
-    from calib.session import PATTERN_CHOICES
-    from drivers.generators.registry import GENERATORS
-
-    assert PATTERN_NAMES == PATTERN_CHOICES == ("auto", *sorted(GENERATORS))

@@ -10,7 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from calib.session import CalibrateSettings, open_devices
+from calib.devices import open_devices
+from calib.specs import run_specs
 from calib.timing.latency import (
     LatencyError,
     format_latency,
@@ -142,20 +143,27 @@ def test_order_for_settling_keeps_jumps_small() -> None:
         order_for_settling([1, 2, 3])
 
 
-def test_calibrate_settings_measure_the_settle_time_when_not_given() -> None:
-    settings = CalibrateSettings(settle_time_s=None)
-    assert settings.measure_settle
-    devices = open_devices(settings)
-    try:
-        assert not settings.measure_settle
-        assert settings.settle_time_s != 0.2
-        assert settings.setup()["settle_time_s"] == settings.settle_time_s
-    finally:
-        devices.close()
-    given = CalibrateSettings(settle_time_s=0.3)
-    devices = open_devices(given)
+def test_opening_the_devices_measures_the_settle_time_when_not_given() -> None:
+    specs = run_specs(settle_time_s=None)
+    assert specs.devices.measure_settle
+    devices, timing = open_devices(specs.devices)
     devices.close()
-    assert given.settle_time_s == 0.3
+    assert timing.settle_model is not None and timing.reading_time_s is not None
+    assert timing.settle_time_s != 0.2
+    assert specs.devices.settle_time_s is None  # nothing written back into the spec
+    given = run_specs(settle_time_s=0.3)
+    devices, timing = open_devices(given.devices)
+    devices.close()
+    assert timing.settle_time_s == 0.3 and timing.settle_model is None
+
+
+def test_a_resume_keeps_the_timing_of_its_journal_and_measures_nothing() -> None:
+    from calib.records import Timing
+
+    kept = Timing(settle_time_s=0.123)
+    devices, timing = open_devices(run_specs(settle_time_s=None).devices, timing=kept)
+    devices.close()
+    assert timing is kept
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:

@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from calib.errors import CalibError
+from calib.fit import fit_readings
 from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
 from calib.model.checks import (
     IllConditionedWarning,
@@ -23,7 +24,6 @@ from calib.model.checks import (
     NonAdditiveWarning,
     NonMonotoneWarning,
 )
-from calib.pipeline import fit_readings
 from calib.verify import select_model
 from drivers.sim import SimulatedDisplay
 
@@ -46,7 +46,7 @@ def assert_sound(model):
 
 
 def warning_names(report):
-    return " ".join(report.get("warnings", []))
+    return " ".join(report.warnings)
 
 
 def test_one_gamma_on_a_display_with_a_black_offset_loses_to_gog(rng):
@@ -55,9 +55,9 @@ def test_one_gamma_on_a_display_with_a_black_offset_loses_to_gog(rng):
 
     RGB = chart(rng)
     result = fit_readings(RGB, display(RGB))
-    candidates = result.report["model_choice"]["candidates_cv_dE2000"]
+    candidates = result.report.to_json()["model_choice"]["candidates_cv_dE2000"]
     assert candidates["matrix-gamma"]["mean"] > 2 * candidates["matrix-gog"]["mean"]
-    assert result.report["model"] != "matrix-gamma"
+    assert result.report.to_json()["model"] != "matrix-gamma"
     assert_sound(result.model)
 
 
@@ -78,7 +78,7 @@ def test_noise_dominated_near_black_and_negative_readings(rng):
     with pytest.warns(NegativeReadingWarning):
         result = fit_readings(RGB, XYZ)
     assert_sound(result.model)
-    assert np.isfinite(result.report["heldout_dE2000"]["mean"])
+    assert np.isfinite(result.report.heldout_dE2000["mean"])
 
 
 def test_a_clipped_channel(rng):

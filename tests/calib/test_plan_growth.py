@@ -8,17 +8,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from calib.calibrate import measure
 from calib.errors import CalibError
 from calib.patches import LUT_PLAN_FIT_PATCHES, PlanSpec, grow_plan_for_lut, make_plan
-from calib.session import CalibrateSettings, measure
+from calib.specs import RunSpecs, run_specs
 from profiles.argyll import read_ti3
 
 SMALL = {"grey_steps": 3, "ramp_steps": 2, "verify": 8}
 
 
-def settings_for(tmp_path: Path, preset: str, **extra) -> CalibrateSettings:
+def settings_for(tmp_path: Path, preset: str, **extra) -> RunSpecs:
     options = {"output": tmp_path / "d.icc", "preset": preset, "settle_time_s": 0.3} | SMALL
-    return CalibrateSettings(**(options | extra))
+    return run_specs(**(options | extra))
 
 
 def test_grow_plan_continues_the_sobol_sequence_after_the_verification_set() -> None:
@@ -46,7 +47,7 @@ def test_a_non_additive_display_gets_the_patches_its_lut_needs(tmp_path: Path) -
     assert len(read_ti3(tmp_path / "d.journal.ti3").sample_ids) == len(woled.plan)
     (tmp_path / "ips").mkdir()
     ips = measure(settings_for(tmp_path / "ips", "ips"))
-    assert len(ips.plan) == len(make_plan(settings_for(tmp_path, "ips").plan_spec()))
+    assert len(ips.plan) == len(make_plan(settings_for(tmp_path, "ips").plan.plan_spec()))
     (tmp_path / "k").mkdir()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -55,7 +56,7 @@ def test_a_non_additive_display_gets_the_patches_its_lut_needs(tmp_path: Path) -
 
 
 def test_a_grown_plan_resumes(tmp_path: Path) -> None:
-    base = len(make_plan(settings_for(tmp_path, "woled").plan_spec()))
+    base = len(make_plan(settings_for(tmp_path, "woled").plan.plan_spec()))
     stop_after = base + 10  # inside the growth
     with pytest.raises(CalibError, match="Resume with"):
         measure(settings_for(tmp_path, "woled", sim_stop_after=stop_after))
@@ -63,7 +64,7 @@ def test_a_grown_plan_resumes(tmp_path: Path) -> None:
     assert len(read_ti3(journal, allow_incomplete=True).sample_ids) == stop_after
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        resumed = measure(CalibrateSettings(output=tmp_path / "d.icc", resume=journal))
+        resumed = measure(run_specs(output=tmp_path / "d.icc", resume=journal))
     assert resumed.from_journal == stop_after
     assert int(resumed.plan.mask("fit").sum()) == LUT_PLAN_FIT_PATCHES
     assert resumed.measured == len(resumed.plan) - stop_after

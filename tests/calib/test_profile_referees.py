@@ -21,10 +21,11 @@ import colour
 import numpy as np
 import pytest
 
+from calib.calibrate import run_calibration
 from calib.colorimetry import D50_XYZ, delta_E2000
+from calib.fit import fit_readings
 from calib.model import DISPLAY_MODEL_METHODS
-from calib.pipeline import fit_readings
-from calib.session import CalibrateSettings, run_calibration
+from calib.specs import run_specs
 from profiles import lcms
 from profiles.argyll import read_ti3
 from tests.helpers import require_tool
@@ -62,8 +63,8 @@ def calibrated(tmp_path_factory):
     """One calibration of the simulated ips display, written as v2 and v4."""
     root = tmp_path_factory.mktemp("calibrated")
     report = run_calibration(
-        CalibrateSettings(output=root / "v2.icc", icc_version=2, model="matrix-shaper")
-    )
+        run_specs(output=root / "v2.icc", icc_version=2, model="matrix-shaper")
+    ).to_json()
     ti3 = read_ti3(root / "v2.ti3")
     fit = fit_readings(ti3.RGB[:63], ti3.XYZ_cd_m2[:63], model="matrix-shaper")
     return root, report, ti3, fit

@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from calib.calibrate import measure
 from calib.patches import PlanSpec, make_plan
 from calib.sequence import Runner
-from calib.session import CalibrateSettings, measure
+from calib.specs import run_specs
 from calib.timing.latency import measure_latency
 from calib.timing.order import measuring_order, order_for_settling
 from calib.timing.settle import LuminanceGuess, SettleModel, mean_step_response
@@ -128,7 +129,7 @@ def test_runner_waits_less_in_the_settling_order_than_in_plan_order() -> None:
 
 
 def test_measured_settle_model_goes_to_the_journal_and_a_resume_keeps_it(tmp_path: Path) -> None:
-    settings = CalibrateSettings(
+    settings = run_specs(
         output=tmp_path / "d.icc",
         settle_time_s=None,
         patches=16,
@@ -144,11 +145,11 @@ def test_measured_settle_model_goes_to_the_journal_and_a_resume_keeps_it(tmp_pat
     model = SettleModel.from_dict(setup["settle_model"])
     assert 0.0 < model.rise_time_constant_s < 0.2 and 0.0 < model.fall_time_constant_s < 0.2
     done = read_ti3(journal, allow_incomplete=True)
-    plan = make_plan(settings.plan_spec())
+    plan = make_plan(settings.plan.plan_spec())
     order = measuring_order(plan.RGB, plan.roles)
     # the journal holds the first readings of the settling order, not of the plan order
     assert [int(i) - 1 for i in done.sample_ids] == order[: len(done.sample_ids)].tolist()
-    resumed = measure(CalibrateSettings(output=tmp_path / "d.icc", resume=journal))
+    resumed = measure(run_specs(output=tmp_path / "d.icc", resume=journal))
     assert resumed.from_journal == len(done.sample_ids)
     assert resumed.measured == len(plan) - len(done.sample_ids)
 

@@ -233,17 +233,19 @@ class ScreenMeter:
 
 
 def test_a_whole_calibration_through_the_window(xvfb: Xvfb, tmp_path) -> None:
-    from calib.session import CalibrateSettings, Devices, run_calibration
+    from calib.calibrate import run_calibration
+    from calib.devices import Devices
+    from calib.specs import run_specs
     from drivers.clock import SystemClock
     from drivers.sim import SimulatedDisplay
 
     display = SimulatedDisplay("ips")
     generator = WindowPatternGenerator(screen=xvfb.screen(0))
     devices = Devices(generator, ScreenMeter(xvfb, display), SystemClock())
-    settings = CalibrateSettings(
+    settings = run_specs(
         output=tmp_path / "w.icc", patches=12, verify=8, settle_time_s=0.0, grey_steps=5
     )
-    report = run_calibration(settings, devices=devices)
+    report = run_calibration(settings, devices=devices).to_json()
     assert report["heldout_dE2000"]["mean"] < 1.0
     assert not generator._thread.is_alive()  # the run closed the window
 

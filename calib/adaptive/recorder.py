@@ -1,4 +1,4 @@
-"""An adaptive run on real devices: journal, resume and re-read behind :mod:`calib.adaptive`.
+"""An adaptive run on real devices: journal, resume and re-read behind the algorithm.
 
 Sample ids are given in the order the algorithm asks for patches (1, 2, …), so a resumed
 run replays the algorithm against the journal: a patch the journal holds is taken from it,
@@ -17,7 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.adaptive import AdaptiveResult, AdaptiveSpec, ReadingCheck, measure_adaptively
+from calib.adaptive.algorithm import measure_adaptively
+from calib.adaptive.check import ReadingCheck
+from calib.adaptive.spec import AdaptiveResult, AdaptiveSpec
 from calib.errors import CalibError
 from calib.sequence import MeasuredPatch, Runner
 

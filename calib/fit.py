@@ -1,4 +1,4 @@
-"""From readings to a fitted model, a report and an ICC profile.
+"""From readings to a fitted model, its report and its ICC profile.
 
 Shared by ``calib profile`` (a measurement file) and ``calib calibrate``
 (readings just taken). Held-out accuracy comes from patches the shipped model
@@ -9,7 +9,6 @@ cross-validation.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -17,9 +16,10 @@ from numpy.typing import NDArray
 
 from calib.colorimetry import delta_E_statistics
 from calib.errors import CalibError
-from calib.model import DISPLAY_MODEL_METHODS, FitWarning, fit_display_model
+from calib.model import MODEL_CHOICES, FitWarning, fit_display_model
 from calib.model.checks import check_readings
 from calib.model.matrix import reference_white
+from calib.records import FitResult
 from calib.report import display_report
 from calib.verify import (
     ProfileAsModel,
@@ -29,19 +29,9 @@ from calib.verify import (
     select_model,
 )
 
-__all__ = ["MODEL_CHOICES", "FitResult", "fit_readings"]
+__all__ = ["CV_FOLDS", "file_scale_readings", "fit_readings"]
 
-MODEL_CHOICES = ("auto", *DISPLAY_MODEL_METHODS)
 CV_FOLDS = 5
-
-
-@dataclass(frozen=True)
-class FitResult:
-    """The fitted model, its ICC profile and the report (scored on the profile)."""
-
-    model: Any
-    report: dict[str, Any]
-    profile: Any = None
 
 
 def fit_readings(
@@ -85,35 +75,54 @@ def fit_readings(
         warnings.simplefilter("always", FitWarning)
         fitted = fit_display_model(RGB, XYZ_cd_m2, method=method, white_XYZ_cd_m2=white)
     profile = None
-    scored = fitted
+    scored: Any = fitted
     if description is not None:
         text = description.replace("{model}", fitted.method)
         profile = fitted.to_icc_profile(description=text, version=icc_version)
         scored = ProfileAsModel.from_written(profile, fitted.white_XYZ_cd_m2[1]) or fitted
     fit_stats = delta_E_statistics(fit_delta_E(scored, RGB, XYZ_cd_m2, white))
-    if verify_RGB is not None and len(verify_RGB):
+    if verify_RGB is not None and verify_XYZ_cd_m2 is not None and len(verify_RGB):
         held = model_delta_E(scored, verify_RGB, verify_XYZ_cd_m2, white)
         heldout = delta_E_statistics(held) | {"method": "verification patches, not fitted"}
+    elif choice is not None:
+        heldout = dict(choice.candidates[method]) | {"method": f"{CV_FOLDS}-fold cross-validation"}
     else:
-        if choice is not None:
-            heldout = dict(choice.candidates[method])
-        else:
-            heldout = delta_E_statistics(
-                cross_validate(
-                    RGB, XYZ_cd_m2, method=method, folds=CV_FOLDS, seed=seed, white_XYZ_cd_m2=white
-                )
-            )
-        heldout["method"] = f"{CV_FOLDS}-fold cross-validation"
+        folds = cross_validate(
+            RGB, XYZ_cd_m2, method=method, folds=CV_FOLDS, seed=seed, white_XYZ_cd_m2=white
+        )
+        heldout = delta_E_statistics(folds) | {"method": f"{CV_FOLDS}-fold cross-validation"}
     report = display_report(
-        fitted, requested_model=model, heldout=heldout, fit=fit_stats, choice=choice
+        fitted,
+        requested_model=model,
+        heldout=heldout,
+        fit=fit_stats,
+        choice=choice,
+        warnings=_passed_on([*checked, *caught], set(fitted.notes)),
     )
-    noted = set(getattr(fitted, "notes", ()))  # the model's notes are in the report already
+    return FitResult(fitted, report, profile)
+
+
+def _passed_on(records: list[warnings.WarningMessage], noted: set[str]) -> tuple[str, ...]:
+    """Warn again (once each) of the fit warnings caught; return those the report adds.
+
+    The model's own notes are in the report already, so they are not added twice.
+    """
     seen: set[str] = set()
-    for record in [*checked, *caught]:
+    added: list[str] = []
+    for record in records:
         message = str(record.message)
         if issubclass(record.category, FitWarning) and message not in seen:
             seen.add(message)
             if message not in noted:
-                report.setdefault("warnings", []).append(f"{record.category.__name__}: {message}")
-            warnings.warn(record.message, record.category, stacklevel=2)
-    return FitResult(fitted, report, profile)
+                added.append(f"{record.category.__name__}: {message}")
+            warnings.warn(record.message, record.category, stacklevel=3)
+    return tuple(added)
+
+
+def file_scale_readings(ti3: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return a measurement file's readings and the white they are relative to.
+
+    The white is the brightest white patch, as ArgyllCMS normalises, so that ``profcheck``
+    and our figures agree. ``ti3`` is a :class:`profiles.argyll.Ti3`.
+    """
+    return ti3.XYZ_cd_m2, reference_white(ti3.RGB, ti3.XYZ_cd_m2)

@@ -1,0 +1,332 @@
+"""A calibration run, start to end: specs → plan → runner → readings → fit → profile → report.
+
+:func:`measure` opens the devices (:mod:`calib.devices`), lays out the plan
+(:mod:`calib.patches`, or the adaptive run of :mod:`calib.adaptive`), measures it through
+the :class:`calib.sequence.Runner` into the journal (:mod:`calib.journal`) and returns the
+:class:`calib.records.Measurements`. :func:`run_calibration` fits them (:mod:`calib.fit`),
+writes the profile and the ``.ti3`` and returns the :class:`calib.records.CalibrationReport`.
+This module only orchestrates: each step lives in the module named.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from calib.devices import Devices, open_devices
+from calib.journal import (
+    check_journal_matches,
+    create_journal,
+    journalled,
+    read_resume_state,
+    setup_json,
+)
+from calib.patches import Plan, PlanSpec, grow_plan_for_lut, make_plan
+from calib.records import CalibrationReport, FitResult, Measurements, PatchCounts, Timing
+from calib.sequence import MeasuredPatch, Runner
+from calib.specs import DEFAULT_SETTLE_S, FitSpec, RunSpecs
+
+if TYPE_CHECKING:
+    from calib.adaptive import AdaptiveSpec
+    from calib.progress import Progress
+    from profiles.argyll import Ti3Journal
+
+__all__ = ["measure", "profile_file", "run_calibration"]
+
+log = logging.getLogger(__name__)
+
+
+def measure(
+    specs: RunSpecs,
+    *,
+    devices: Devices | None = None,
+    progress: Progress | None = None,
+    ask: Callable[[str], None] | None = None,
+) -> Measurements:
+    """Measure the whole plan, journalling each reading; resume when the specs say so.
+
+    ``devices`` are opened from ``specs.devices`` unless given (tests pass a real driver
+    against a served simulator); given devices are driven with ``--settle`` (or the
+    journal's timing), without a latency measurement.
+    """
+    done: dict[str, MeasuredPatch] = {}
+    timing: Timing | None = None
+    adaptive = specs.plan.adaptive_spec() if specs.plan.adaptive else None
+    plan_spec: PlanSpec = specs.plan.plan_spec()
+    if specs.journal.resume is not None:
+        state = read_resume_state(specs.journal.resume)
+        specs = specs.with_setup(state.setup, specs.journal.resume)
+        plan_spec, adaptive, timing, done = state.plan, state.adaptive, state.timing, state.done
+    plan = make_plan(plan_spec)
+    if adaptive is None:
+        plan = _grown(plan, done)
+        check_journal_matches(plan, done, specs.journal.path)
+    else:
+        adaptive.check()  # before anything opens or is written
+    if devices is None:
+        devices, timing = open_devices(specs.devices, ask=ask, timing=timing)
+    elif timing is None:
+        timing = Timing(settle_time_s=specs.devices.settle_time_s or DEFAULT_SETTLE_S)
+    keywords = {
+        "TRISTIM_PLAN": plan_spec.to_json(),
+        "TRISTIM_SETUP": setup_json(specs.devices, timing),
+    }
+    if adaptive is not None:
+        keywords["TRISTIM_ADAPTIVE"] = adaptive.to_json()
+    try:
+        journal = create_journal(
+            specs.journal, instrument=devices.meter.identity, keywords=keywords
+        )
+    except BaseException:
+        devices.close()
+        raise
+    if adaptive is not None:
+        return _measure_adaptive(specs, devices, timing, adaptive, plan_spec, journal, done)
+    return _measure_plan(specs, devices, timing, plan, journal, done, progress)
+
+
+def _runner(
+    specs: RunSpecs,
+    devices: Devices,
+    timing: Timing,
+    on_reading: Callable[[MeasuredPatch], None] | None = None,
+) -> Runner:
+    return Runner(
+        devices.generator,
+        devices.meter,
+        devices.clock,
+        settle_time_s=timing.settle_time_s,
+        settle_model=timing.settle_model,
+        on_reading=on_reading,
+        bit_depth=specs.devices.bit_depth,
+    )
+
+
+def _notice_level(specs: RunSpecs) -> int:
+    """People see the time estimates of a real meter; the simulator's are instant."""
+    return logging.DEBUG if specs.devices.meter == "sim" else logging.INFO
+
+
+def _measure_plan(
+    specs: RunSpecs,
+    devices: Devices,
+    timing: Timing,
+    plan: Plan,
+    journal: Ti3Journal,
+    done: dict[str, MeasuredPatch],
+    progress: Progress | None,
+) -> Measurements:
+    from calib.estimate import plan_estimate
+    from calib.timing.order import measuring_order
+
+    def record(patch: MeasuredPatch) -> None:
+        journal.append(patch.sample_id, patch.RGB, patch.reading.XYZ_cd_m2)
+
+    runner = _runner(specs, devices, timing, on_reading=record)
+    ordered = runner.settle_model is not None
+    order = measuring_order(plan.RGB, plan.roles) if ordered else None
+    for patch in done.values():
+        runner.guess.note(patch.RGB, patch.reading.XYZ_cd_m2[1])
+    walk = range(len(plan)) if order is None else order
+    left = [i for i in walk if plan.sample_ids[i] not in done]
+    estimate = plan_estimate(plan.RGB[left], timing)
+    if estimate is not None:
+        log.log(_notice_level(specs), "%s", estimate.line())
+    start_s = devices.clock.monotonic()
+    by_id = dict(done)
+    with journalled(journal, devices, specs.journal):
+        while True:
+            remaining = len(plan) - len(by_id)
+            if progress is not None and remaining:
+                with progress(remaining) as update:
+                    measured = runner.run(
+                        plan.RGB, plan.sample_ids, skip=by_id, progress=update, order=order
+                    )
+            else:
+                measured = runner.run(plan.RGB, plan.sample_ids, skip=by_id, order=order)
+            by_id.update({p.sample_id: p for p in measured})
+            grown = _grown(plan, by_id)
+            if len(grown) == len(plan):
+                break
+            log.info(
+                "the channels do not add (%.1f %% at white): measuring %d more patches for "
+                "the LUT model (give --patches N to keep the plan as it is)",
+                100 * (_additivity(plan, by_id) or 0.0),
+                len(grown) - len(plan),
+            )
+            plan = grown
+            order = measuring_order(plan.RGB, plan.roles) if ordered else None
+    return Measurements(
+        plan=plan,
+        XYZ_cd_m2=np.array([by_id[i].reading.XYZ_cd_m2 for i in plan.sample_ids]),
+        instrument=devices.meter.identity,
+        journal=specs.journal.path,
+        measured=len(by_id) - len(done),
+        from_journal=len(done),
+        measuring_time_s=float(devices.clock.monotonic() - start_s),
+    )
+
+
+def _additivity(plan: Plan, by_id: dict[str, MeasuredPatch]) -> float | None:
+    from calib.model.checks import additivity_error
+
+    ids = [i for i in plan.sample_ids if i in by_id]
+    if not ids:
+        return None
+    RGB = np.array([by_id[i].RGB for i in ids])
+    XYZ = np.array([by_id[i].reading.XYZ_cd_m2 for i in ids])
+    return additivity_error(RGB, XYZ)
+
+
+def _grown(plan: Plan, by_id: dict[str, MeasuredPatch]) -> Plan:
+    """The plan, grown for the LUT model once the readings show the channels do not add."""
+    from calib.model.checks import ADDITIVITY_TOLERANCE
+
+    if not plan.spec.grow_for_lut:
+        return plan
+    return grow_plan_for_lut(plan, _additivity(plan, by_id), ADDITIVITY_TOLERANCE)
+
+
+def _measure_adaptive(
+    specs: RunSpecs,
+    devices: Devices,
+    timing: Timing,
+    adaptive: AdaptiveSpec,
+    plan_spec: PlanSpec,
+    journal: Ti3Journal,
+    done: dict[str, MeasuredPatch],
+) -> Measurements:
+    from calib.adaptive import run_adaptive, start_set
+    from calib.estimate import adaptive_estimate
+
+    runner = _runner(specs, devices, timing)
+    line = adaptive_estimate(
+        start_set(adaptive.seed), adaptive.verification, adaptive.max_patches, timing
+    )
+    if line is not None:
+        log.log(_notice_level(specs), "%s", line)
+    start_s = devices.clock.monotonic()
+    with journalled(journal, devices, specs.journal):
+        result, recorder = run_adaptive(
+            adaptive,
+            runner,
+            journal.append,
+            done,
+            model=specs.fit.model,
+            order_patches=runner.settle_model is not None,
+            journal_name=str(specs.journal.path),
+        )
+    return Measurements(
+        plan=Plan(plan_spec, result.RGB, result.roles),
+        XYZ_cd_m2=result.XYZ_cd_m2,
+        instrument=devices.meter.identity,
+        journal=specs.journal.path,
+        measured=recorder.measured,
+        from_journal=recorder.from_journal,
+        measuring_time_s=float(devices.clock.monotonic() - start_s),
+        adaptive=result,
+    )
+
+
+def run_calibration(
+    specs: RunSpecs,
+    *,
+    devices: Devices | None = None,
+    progress: Progress | None = None,
+    ask: Callable[[str], None] | None = None,
+) -> CalibrationReport:
+    """Run a whole calibration, write the profile and the ``.ti3``, return the report."""
+    from calib.fit import fit_readings
+    from profiles.argyll import write_ti3
+
+    taken = measure(specs, devices=devices, progress=progress, ask=ask)
+    plan, XYZ = taken.plan, taken.XYZ_cd_m2
+    fit_mask, verify_mask = plan.mask("fit"), plan.mask("verify")
+    output = specs.journal.output
+    measurements = output.with_suffix(".ti3")
+    write_ti3(
+        measurements,
+        plan.RGB,
+        XYZ,
+        sample_ids=plan.sample_ids,
+        instrument=taken.instrument,
+        description="tristim calibration measurements",
+    )
+    result = fit_readings(
+        plan.RGB[fit_mask],
+        XYZ[fit_mask],
+        model=specs.fit.model,
+        verify_RGB=plan.RGB[verify_mask],
+        verify_XYZ_cd_m2=XYZ[verify_mask],
+        seed=specs.fit.seed,
+        description=specs.fit.description or f"tristim {{model}} ({taken.instrument})",
+        icc_version=specs.fit.icc_version,
+    )
+    return _written(
+        result,
+        specs.fit,
+        output,
+        measurements=measurements,
+        journal=taken.journal,
+        meter=taken.instrument,
+        patches=PatchCounts(
+            fit=int(fit_mask.sum()),
+            verify=int(verify_mask.sum()),
+            measured=taken.measured,
+            from_journal=taken.from_journal,
+        ),
+        measuring_time_s=taken.measuring_time_s,
+        adaptive=None if taken.adaptive is None else taken.adaptive.summary(),
+    )
+
+
+def profile_file(measurements: Path, output: Path, fit: FitSpec) -> CalibrationReport:
+    """Profile a measurement file (``.ti3``, ours or ArgyllCMS's): ``calib profile``.
+
+    The readings are relative to the brightest white patch, as ArgyllCMS normalises, so
+    that ``profcheck`` and our figures agree; the held-out figures are k-fold
+    cross-validated.
+    """
+    from calib.errors import CalibError
+    from calib.fit import file_scale_readings, fit_readings
+    from profiles.argyll import read_ti3
+
+    ti3 = read_ti3(measurements)
+    XYZ, white = file_scale_readings(ti3)
+    try:
+        result = fit_readings(
+            ti3.RGB,
+            XYZ,
+            model=fit.model,
+            seed=fit.seed,
+            white_XYZ_cd_m2=white,
+            description=fit.description or output.stem,
+            icc_version=fit.icc_version,
+        )
+    except CalibError as exc:
+        raise CalibError(f"{measurements}: {exc}") from None
+    warnings: tuple[str, ...] = ()
+    if "LUMINANCE_XYZ_CDM2" not in ti3.keywords:
+        warnings = (
+            f"{measurements}: no LUMINANCE_XYZ_CDM2, so luminances are relative (white = 100)",
+        )
+    counts = PatchCounts(fit=len(ti3.RGB), verify=0)
+    return _written(
+        result, fit, output, measurements=measurements, patches=counts, warnings=warnings
+    )
+
+
+def _written(result: FitResult, fit: FitSpec, output: Path, **report: Any) -> CalibrationReport:
+    """Write the fitted profile to ``output``; return the report with its gamut."""
+    from calib.gamut import gamut_report
+    from profiles.icc import write_profile
+
+    if result.profile is None:
+        raise ValueError("the fit was not asked for a profile (no description)")
+    write_profile(result.profile, output)
+    gamut = gamut_report(output, references=fit.references)
+    return CalibrationReport(fit=result.report, profile=output, gamut=gamut, **report)

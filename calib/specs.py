@@ -1,0 +1,278 @@
+"""What a run was asked to do: frozen specs, built field by field from the command's options.
+
+A command's options split into four specs, each read by one stage and never written back:
+
+* :class:`DeviceSpec`: which meter and pattern generator to open, and how to drive them;
+* :class:`JournalSpec`: where the readings are journalled, what is resumed, what the run
+  writes (named in the resume hint);
+* :class:`PlanChoice`: the fixed plan or the adaptive run (:class:`calib.patches.PlanSpec`,
+  :class:`calib.adaptive.AdaptiveSpec`);
+* :class:`FitSpec`: the model, the profile and the gamut references.
+
+:func:`specs_from_options` builds all four from a mapping of option names and raises
+:class:`TypeError` for a name no spec knows, so an option cannot be dropped silently.
+What a run measures on the way (the settle model, the reading time) is returned by the
+stage that measures it (:class:`calib.records.Timing`), not stored here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from calib.errors import CalibError
+
+__all__ = [
+    "ADAPTIVE_BUDGET",
+    "ADAPTIVE_VERIFY",
+    "DeviceSpec",
+    "FitSpec",
+    "JournalSpec",
+    "PlanChoice",
+    "RunSpecs",
+    "run_specs",
+    "specs_from_options",
+]
+
+#: Adaptive runs: the patch budget and verification set when not given.
+ADAPTIVE_BUDGET = 300
+ADAPTIVE_VERIFY = 16
+
+#: The settle wait the runner uses until one is measured or given, s.
+DEFAULT_SETTLE_S = 0.2
+
+
+@dataclass(frozen=True)
+class DeviceSpec:
+    """The meter, the pattern generator and how they are driven.
+
+    ``settle_time_s`` is what ``--settle`` gave; ``None`` asks to measure the display's
+    response when the devices open (not on a resume, which keeps the journal's timing).
+    ``stop_after``/``stop_kind`` make the simulated meter stop answering after that many
+    readings (the hidden ``--sim-stop-after`` option the resume tests use).
+    """
+
+    meter: str = "sim"
+    port: str | None = None
+    pattern: str = "auto"
+    preset: str = "ips"
+    seed: int = 0
+    bit_depth: int = 8
+    settle_time_s: float | None = None
+    listen: str | None = None
+    connect: str | None = None
+    window_percent: float = 100.0
+    background: float = 0.0
+    windowed: bool = False
+    window_screen: str | None = None
+    window_geometry: str | None = None
+    generator_timeout_s: float = 30.0
+    stop_after: int | None = None
+    stop_kind: str = "unplug"
+
+    @property
+    def measure_settle(self) -> bool:
+        """Whether the settle wait is to be measured (no ``--settle`` given)."""
+        return self.settle_time_s is None
+
+
+#: The DeviceSpec fields a journal's TRISTIM_SETUP records, so a resume drives the same
+#: devices the same way (with the timing measured at the start, kept beside them).
+SETUP_FIELDS = (
+    "meter",
+    "port",
+    "pattern",
+    "preset",
+    "seed",
+    "bit_depth",
+    "listen",
+    "connect",
+    "window_percent",
+    "background",
+    "windowed",
+    "window_screen",
+    "window_geometry",
+)
+
+
+@dataclass(frozen=True)
+class JournalSpec:
+    """Where the readings go as they arrive, and what a resume hint tells to run."""
+
+    output: Path = Path("display.icc")
+    journal: Path | None = None
+    resume: Path | None = None
+    #: The command running (``calibrate`` or ``measure``).
+    command: str = "calibrate"
+
+    @property
+    def path(self) -> Path:
+        """Return where the journal of the run goes."""
+        if self.resume is not None:
+            return self.resume
+        if self.journal is not None:
+            return self.journal
+        return self.output.with_name(self.output.stem + ".journal.ti3")
+
+    def resume_hint(self) -> str:
+        """Return the command line that continues this run."""
+        return f"calib {self.command} --resume {self.path} -o {self.output}"
+
+
+@dataclass(frozen=True)
+class PlanChoice:
+    """The fixed plan's sizes, or the adaptive run's target and budgets."""
+
+    patches: int | None = None
+    ramp_steps: int = 6
+    grey_steps: int = 9
+    verify: int | None = None
+    accuracy: float | None = None
+    time_budget_s: float | None = None
+    chart: Path | None = None
+    seed: int = 0
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether the run measures adaptively (``--accuracy`` or ``--time-budget``)."""
+        return (self.accuracy is not None or self.time_budget_s is not None) and not self.chart
+
+    def plan_spec(self) -> Any:
+        """Return the fixed plan's :class:`calib.patches.PlanSpec`."""
+        from calib.patches import PlanSpec
+
+        return PlanSpec(
+            grey_steps=self.grey_steps,
+            ramp_steps=self.ramp_steps,
+            space_filling=32 if self.patches is None else self.patches,
+            verification=32 if self.verify is None else self.verify,
+            grow_for_lut=self.patches is None and self.chart is None,
+            seed=self.seed,
+            chart=None if self.chart is None else str(self.chart),
+        )
+
+    def adaptive_spec(self) -> Any:
+        """Return the adaptive run's :class:`calib.adaptive.AdaptiveSpec`."""
+        from calib.adaptive import AdaptiveSpec
+
+        return AdaptiveSpec(
+            accuracy_dE=self.accuracy,
+            max_patches=ADAPTIVE_BUDGET if self.patches is None else self.patches,
+            time_budget_s=self.time_budget_s,
+            verification=ADAPTIVE_VERIFY if self.verify is None else self.verify,
+            seed=self.seed,
+        )
+
+
+@dataclass(frozen=True)
+class FitSpec:
+    """The model to fit, the profile to write and the gamut references to report."""
+
+    model: str = "auto"
+    icc_version: int = 4
+    description: str | None = None
+    references: tuple[str, ...] = ("srgb",)
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class RunSpecs:
+    """The four specs of one run."""
+
+    devices: DeviceSpec = field(default_factory=DeviceSpec)
+    journal: JournalSpec = field(default_factory=JournalSpec)
+    plan: PlanChoice = field(default_factory=PlanChoice)
+    fit: FitSpec = field(default_factory=FitSpec)
+
+    def with_setup(self, setup: Mapping[str, Any], where: object) -> RunSpecs:
+        """Return the specs a resumed run uses: the journal's devices and seed.
+
+        ``setup`` is the journal's TRISTIM_SETUP; only :data:`SETUP_FIELDS` are taken, each
+        checked against the type of its field (``where`` names the journal in errors).
+        """
+        values: dict[str, Any] = {}
+        types = {f.name: f.type for f in dataclasses.fields(DeviceSpec)}
+        for name in SETUP_FIELDS:
+            if name in setup:
+                values[name] = _checked(name, setup[name], str(types[name]), where)
+        devices = dataclasses.replace(self.devices, **values)
+        seed = devices.seed
+        return dataclasses.replace(
+            self,
+            devices=devices,
+            plan=dataclasses.replace(self.plan, seed=seed),
+            fit=dataclasses.replace(self.fit, seed=seed),
+        )
+
+
+def _checked(name: str, value: Any, annotation: str, where: object) -> Any:
+    """Return ``value`` if it fits the field's annotation, else raise a one-line error."""
+    kinds: dict[str, tuple[type, ...]] = {
+        "str": (str,),
+        "int": (int,),
+        "float": (int, float),
+        "bool": (bool,),
+    }
+    parts = [p.strip() for p in annotation.split("|")]
+    if value is None and "None" in parts:
+        return value
+    for part in parts:
+        accepted = kinds.get(part, ())
+        if isinstance(value, accepted) and not (part != "bool" and isinstance(value, bool)):
+            return float(value) if part == "float" else value
+    raise CalibError(
+        f"{where}: TRISTIM_SETUP {name} is {json.dumps(value)}, not a {annotation.replace(' ', '')}"
+    )
+
+
+#: Which option goes to which spec (the option's name is the field's, but for these).
+_RENAMED = {"sim_stop_after": "stop_after", "sim_stop_kind": "stop_kind"}
+
+
+def specs_from_options(options: Mapping[str, Any], **overrides: Any) -> RunSpecs:
+    """Build the run's specs from option names (click's), field by field.
+
+    Every name must belong to a spec (or be one the command handles itself and left out);
+    an unknown name raises :class:`TypeError`, as a mistyped keyword argument does. A
+    name several specs share (``seed``) goes to each of them.
+
+    >>> specs = specs_from_options({"preset": "woled", "accuracy": 0.5, "seed": 3})
+    >>> specs.devices.preset, specs.plan.adaptive, specs.fit.seed
+    ('woled', True, 3)
+    >>> specs_from_options({"presett": "woled"})
+    Traceback (most recent call last):
+    TypeError: unknown run option 'presett'
+    """
+    targets = {
+        "devices": {f.name for f in dataclasses.fields(DeviceSpec)},
+        "journal": {f.name for f in dataclasses.fields(JournalSpec)},
+        "plan": {f.name for f in dataclasses.fields(PlanChoice)},
+        "fit": {f.name for f in dataclasses.fields(FitSpec)},
+    }
+    values: dict[str, dict[str, Any]] = {name: {} for name in targets}
+    for key, value in {**options, **overrides}.items():
+        name = _RENAMED.get(key, key)
+        owners = [spec for spec, names in targets.items() if name in names]
+        if not owners:
+            raise TypeError(f"unknown run option {key!r}")
+        for owner in owners:
+            values[owner][name] = value
+    return RunSpecs(
+        devices=DeviceSpec(**values["devices"]),
+        journal=JournalSpec(**values["journal"]),
+        plan=PlanChoice(**values["plan"]),
+        fit=FitSpec(**values["fit"]),
+    )
+
+
+def run_specs(**options: Any) -> RunSpecs:
+    """Build the run's specs from keyword options (:func:`specs_from_options`).
+
+    >>> run_specs(output=Path("woled.icc"), preset="woled").journal.path.name
+    'woled.journal.ti3'
+    """
+    return specs_from_options(options)
