@@ -41,6 +41,8 @@ __all__ = [
     "ProfileError",
     "S15FIXED16_MAX",
     "S15FIXED16_MIN",
+    "TYPE_HEADER_SIZE",
+    "check_type_header",
     "decode_dateTime",
     "decode_s15Fixed16",
     "decode_signature",
@@ -60,6 +62,7 @@ __all__ = [
     "pad4",
     "padding_length",
     "require",
+    "type_header",
 ]
 
 
@@ -254,3 +257,20 @@ def padding_length(size: int) -> int:
 def pad4(data: bytes) -> bytes:
     """Return ``data`` followed by zero bytes up to a multiple of four (ICC.1 7.1)."""
     return data + bytes(padding_length(len(data)))
+
+
+#: Bytes before a tag type's data: the type signature and 4 reserved bytes (ICC.1 10.1).
+TYPE_HEADER_SIZE = 8
+
+
+def type_header(signature: str) -> bytes:
+    """Return the start of a tag type element: its signature and 4 reserved zero bytes."""
+    return encode_signature(signature) + bytes(4)
+
+
+def check_type_header(data: bytes, signature: str, minimum: int) -> None:
+    """Check that ``data`` is a ``signature`` element of at least ``minimum`` bytes."""
+    require(data, 0, minimum, f"{signature!r} element")
+    found = decode_signature(data, 0)
+    if found != signature:
+        raise ProfileError(f"expected a {signature!r} element, found type {found!r}")

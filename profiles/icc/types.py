@@ -4,6 +4,7 @@ Each reader takes the whole tag data element (starting with its four-byte type
 signature, exactly ``size`` bytes long as the tag table says) and returns a
 Python value; each writer takes that value and returns the element, unpadded.
 Readers check every count against the element's size before they allocate.
+The text types' pairs are in :mod:`profiles.icc.text_types`.
 
 =========  =====================================  ==========================
 type       Python value                           ICC.1:2010 clause
@@ -29,7 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from profiles.icc.binary import (
+    TYPE_HEADER_SIZE,
     ProfileError,
+    check_type_header,
     decode_s15Fixed16,
     decode_signature,
     decode_u8Fixed8,
@@ -37,7 +40,6 @@ from profiles.icc.binary import (
     decode_uInt16_array,
     decode_uInt32,
     encode_s15Fixed16,
-    encode_signature,
     encode_u8Fixed8,
     encode_uInt16,
     encode_uInt16_array,
@@ -45,6 +47,7 @@ from profiles.icc.binary import (
     pad4,
     padding_length,
     require,
+    type_header,
 )
 from profiles.icc.curves import (
     PARAMETRIC_PARAMETER_COUNTS,
@@ -53,6 +56,14 @@ from profiles.icc.curves import (
     TabulatedCurve,
 )
 from profiles.icc.lut import CLUT, LUT16_MAX_TABLE_ENTRIES, Lut16, LutAToB, LutBToA
+from profiles.icc.text_types import (
+    read_desc,
+    read_mluc,
+    read_text,
+    write_desc,
+    write_mluc,
+    write_text,
+)
 
 __all__ = [
     "CURV_SAMPLES",
@@ -75,28 +86,14 @@ __all__ = [
 #: (v2 profiles): enough for a tabulated shaper.
 CURV_SAMPLES = 4096
 
-_HEADER = 8  # type signature + 4 reserved bytes
-
-
-def _start(signature: str) -> bytes:
-    return encode_signature(signature) + bytes(4)
-
-
-def _check_header(data: bytes, signature: str, minimum: int) -> None:
-    require(data, 0, minimum, f"{signature!r} element")
-    found = decode_signature(data, 0)
-    if found != signature:
-        raise ProfileError(f"expected a {signature!r} element, found type {found!r}")
-
-
 # -- XYZ ----------------------------------------------------------------------
 
 
 def read_XYZ(data: bytes) -> np.ndarray:
     """Read an ``XYZ `` element: (3,) for one XYZNumber, (N, 3) for several."""
-    _check_header(data, "XYZ ", _HEADER + 12)
-    count = (len(data) - _HEADER) // 12
-    XYZ = decode_s15Fixed16(data, _HEADER, 3 * count).reshape(count, 3)
+    check_type_header(data, "XYZ ", TYPE_HEADER_SIZE + 12)
+    count = (len(data) - TYPE_HEADER_SIZE) // 12
+    XYZ = decode_s15Fixed16(data, TYPE_HEADER_SIZE, 3 * count).reshape(count, 3)
     return XYZ[0] if count == 1 else XYZ
 
 
@@ -105,7 +102,7 @@ def write_XYZ(value: object) -> bytes:
     XYZ = np.asarray(value, dtype=np.float64)
     if XYZ.ndim not in (1, 2) or XYZ.shape[-1] != 3 or XYZ.size == 0:
         raise ProfileError(f"an XYZ value must have shape (3,) or (N, 3), got {XYZ.shape}")
-    return _start("XYZ ") + encode_s15Fixed16(XYZ)
+    return type_header("XYZ ") + encode_s15Fixed16(XYZ)
 
 
 # -- sf32 ---------------------------------------------------------------------
@@ -113,15 +110,15 @@ def write_XYZ(value: object) -> bytes:
 
 def read_sf32(data: bytes) -> np.ndarray:
     """Read an ``sf32`` element as an array of shape (N,)."""
-    _check_header(data, "sf32", _HEADER)
-    count = (len(data) - _HEADER) // 4
-    return decode_s15Fixed16(data, _HEADER, count)
+    check_type_header(data, "sf32", TYPE_HEADER_SIZE)
+    count = (len(data) - TYPE_HEADER_SIZE) // 4
+    return decode_s15Fixed16(data, TYPE_HEADER_SIZE, count)
 
 
 def write_sf32(value: object) -> bytes:
     """Write an ``sf32`` element from an array of any shape (flattened, row-major)."""
     array = np.asarray(value, dtype=np.float64)
-    return _start("sf32") + encode_s15Fixed16(array.reshape(-1))
+    return type_header("sf32") + encode_s15Fixed16(array.reshape(-1))
 
 
 # -- curv ---------------------------------------------------------------------
@@ -129,16 +126,16 @@ def write_sf32(value: object) -> bytes:
 
 def read_curv(data: bytes) -> TabulatedCurve:
     """Read a ``curv`` element (0 entries: identity; 1: u8Fixed8 gamma; n: table)."""
-    _check_header(data, "curv", _HEADER + 4)
-    count = decode_uInt32(data, _HEADER)
-    available = (len(data) - _HEADER - 4) // 2
+    check_type_header(data, "curv", TYPE_HEADER_SIZE + 4)
+    count = decode_uInt32(data, TYPE_HEADER_SIZE)
+    available = (len(data) - TYPE_HEADER_SIZE - 4) // 2
     if count > available:
         raise ProfileError(f"curv declares {count} entries but the element holds {available}")
     if count == 0:
         return TabulatedCurve.identity()
     if count == 1:
-        return TabulatedCurve.from_gamma(float(decode_u8Fixed8(data, _HEADER + 4)[0]))
-    codes = decode_uInt16_array(data, _HEADER + 4, count)
+        return TabulatedCurve.from_gamma(float(decode_u8Fixed8(data, TYPE_HEADER_SIZE + 4)[0]))
+    codes = decode_uInt16_array(data, TYPE_HEADER_SIZE + 4, count)
     return TabulatedCurve(codes / 65535.0)
 
 
@@ -162,9 +159,9 @@ def write_curv(value: object) -> bytes:
     if not isinstance(value, TabulatedCurve):
         raise ProfileError(f"a curv value must be a curve, got {type(value).__name__}")
     if value.gamma is not None:
-        return _start("curv") + encode_uInt32(1) + encode_u8Fixed8(value.gamma)
+        return type_header("curv") + encode_uInt32(1) + encode_u8Fixed8(value.gamma)
     codes = value.codes
-    return _start("curv") + encode_uInt32(codes.size) + encode_uInt16_array(codes)
+    return type_header("curv") + encode_uInt32(codes.size) + encode_uInt16_array(codes)
 
 
 # -- para ---------------------------------------------------------------------
@@ -172,13 +169,13 @@ def write_curv(value: object) -> bytes:
 
 def read_para(data: bytes) -> ParametricCurve:
     """Read a ``para`` element."""
-    _check_header(data, "para", _HEADER + 4)
-    function_type = decode_uInt16(data, _HEADER)
+    check_type_header(data, "para", TYPE_HEADER_SIZE + 4)
+    function_type = decode_uInt16(data, TYPE_HEADER_SIZE)
     if function_type not in PARAMETRIC_PARAMETER_COUNTS:
         raise ProfileError(f"para function type {function_type} is not one of 0-4")
     count = PARAMETRIC_PARAMETER_COUNTS[function_type]
-    require(data, _HEADER + 4, 4 * count, f"para type {function_type} parameters")
-    params = decode_s15Fixed16(data, _HEADER + 4, count)
+    require(data, TYPE_HEADER_SIZE + 4, 4 * count, f"para type {function_type} parameters")
+    params = decode_s15Fixed16(data, TYPE_HEADER_SIZE + 4, count)
     return ParametricCurve(function_type, tuple(float(p) for p in params))
 
 
@@ -187,135 +184,11 @@ def write_para(value: object) -> bytes:
     if not isinstance(value, ParametricCurve):
         raise ProfileError(f"a para value must be a ParametricCurve, got {type(value).__name__}")
     return (
-        _start("para")
+        type_header("para")
         + encode_uInt16(value.function_type)
         + bytes(2)
         + encode_s15Fixed16(value.params)
     )
-
-
-# -- text: mluc, desc, text ---------------------------------------------------
-
-
-def _text_value(value: object, signature: str) -> str:
-    if not isinstance(value, str):
-        raise ProfileError(f"a {signature!r} value must be a str, got {type(value).__name__}")
-    if "\0" in value:
-        raise ProfileError(f"a {signature!r} text must not contain NUL characters")
-    if value[:1] in ("\ufeff", "\ufffe"):
-        # Readers take a leading U+FEFF/U+FFFE as a byte order mark.
-        raise ProfileError(f"a {signature!r} text must not start with a byte order mark")
-    return value
-
-
-def _decode_utf16(raw: bytes) -> str:
-    """Decode UTF-16 text: big-endian unless a byte order mark says otherwise."""
-    raw = raw[: len(raw) - len(raw) % 2]
-    encoding = "utf-16-be"
-    if raw[:2] in (b"\xfe\xff", b"\xff\xfe"):
-        encoding = "utf-16-le" if raw[:2] == b"\xff\xfe" else "utf-16-be"
-        raw = raw[2:]
-    return raw.decode(encoding, errors="replace").split("\0", 1)[0]
-
-
-def read_mluc(data: bytes) -> str:
-    """Read a ``mluc`` element; return its en-US record, else an English one, else the first."""
-    _check_header(data, "mluc", 16)
-    count = decode_uInt32(data, 8)
-    record_size = decode_uInt32(data, 12)
-    if count == 0:
-        return ""
-    if record_size < 12:
-        raise ProfileError(f"mluc record size {record_size} is below 12")
-    if 16 + count * record_size > len(data):
-        raise ProfileError(
-            f"mluc declares {count} records of {record_size} bytes, "
-            f"more than its {len(data)}-byte element holds"
-        )
-    records: dict[str, tuple[int, int]] = {}
-    for index in range(count):
-        base = 16 + index * record_size
-        locale = data[base : base + 4].decode("latin-1")
-        length = decode_uInt32(data, base + 4)
-        offset = decode_uInt32(data, base + 8)
-        require(data, offset, length, f"mluc record {index} ({locale!r}) string")
-        records.setdefault(locale, (offset, length))
-    chosen = records.get("enUS")
-    if chosen is None:
-        english = [key for key in records if key.startswith("en")]
-        chosen = records[english[0] if english else next(iter(records))]
-    offset, length = chosen
-    return _decode_utf16(data[offset : offset + length])
-
-
-def write_mluc(value: object) -> bytes:
-    """Write a ``mluc`` element with one record, en-US, UTF-16BE, no terminator."""
-    text = _text_value(value, "mluc").encode("utf-16-be")
-    header = _start("mluc") + encode_uInt32(1) + encode_uInt32(12)
-    record = b"enUS" + encode_uInt32(len(text)) + encode_uInt32(16 + 12)
-    return header + record + text
-
-
-def read_desc(data: bytes) -> str:
-    """Read a v2 ``desc`` element; prefer its Unicode part when it has one.
-
-    The ASCII part is decoded as Latin-1 (real profiles carry Mac Roman and
-    Latin-1 there) up to its first NUL; an unterminated ASCII part is taken
-    as it is. A Unicode or ScriptCode part cut short by the element's end is
-    ignored, as LittleCMS does.
-    """
-    _check_header(data, "desc", 12)
-    ascii_count = decode_uInt32(data, 8)
-    if ascii_count > len(data) - 12:
-        raise ProfileError(f"desc ASCII count {ascii_count} exceeds its {len(data)}-byte element")
-    ascii_text = data[12 : 12 + ascii_count].decode("latin-1").split("\0", 1)[0]
-    position = 12 + ascii_count
-    if position + 8 <= len(data):
-        unicode_count = decode_uInt32(data, position + 4)
-        start = position + 8
-        if unicode_count > 0 and start + 2 * unicode_count <= len(data):
-            unicode_text = _decode_utf16(data[start : start + 2 * unicode_count])
-            if unicode_text:
-                return unicode_text
-    return ascii_text
-
-
-def write_desc(value: object) -> bytes:
-    """Write a v2 ``desc`` element.
-
-    The ASCII part carries the text with each non-ASCII character replaced by
-    ``?``; when there is such a character the Unicode part (UCS-2/UTF-16BE,
-    NUL-terminated) carries the text unchanged. The ScriptCode part is empty.
-    """
-    text = _text_value(value, "desc")
-    ascii_part = text.encode("ascii", errors="replace") + b"\0"
-    out = _start("desc") + encode_uInt32(len(ascii_part)) + ascii_part
-    if text.isascii():
-        out += encode_uInt32(0) + encode_uInt32(0)
-    else:
-        wide = text.encode("utf-16-be") + b"\0\0"
-        out += encode_uInt32(0) + encode_uInt32(len(wide) // 2) + wide
-    return out + encode_uInt16(0) + b"\0" + bytes(67)
-
-
-def read_text(data: bytes) -> str:
-    """Read a ``text`` element (Latin-1 up to the first NUL)."""
-    _check_header(data, "text", _HEADER)
-    return data[_HEADER:].decode("latin-1").split("\0", 1)[0]
-
-
-def write_text(value: object) -> bytes:
-    """Write a ``text`` element: 7-bit ASCII, NUL-terminated.
-
-    Raises
-    ------
-    ProfileError
-        If the text is not ASCII (``text`` holds 7-bit ASCII only).
-    """
-    text = _text_value(value, "text")
-    if not text.isascii():
-        raise ProfileError(f"a 'text' element holds 7-bit ASCII only, got {text!r}")
-    return _start("text") + text.encode("ascii") + b"\0"
 
 
 # -- LUTs: mft2, mAB, mBA ------------------------------------------------------
@@ -343,7 +216,7 @@ def _check_channels(inputs: int, outputs: int, what: str) -> None:
 
 def read_mft2(data: bytes) -> Lut16:
     """Read a ``mft2`` (lut16Type) element."""
-    _check_header(data, "mft2", 52)
+    check_type_header(data, "mft2", 52)
     inputs, outputs, grid = data[8], data[9], data[10]
     _check_channels(inputs, outputs, "mft2")
     matrix = decode_s15Fixed16(data, 12, 9).reshape(3, 3)
@@ -379,7 +252,7 @@ def write_mft2(value: object) -> bytes:
     n_in = len(value.input_tables[0].values)
     n_out = len(value.output_tables[0].values)
     head = (
-        _start("mft2")
+        type_header("mft2")
         + bytes((clut.input_channels, clut.output_channels, clut.grid_points[0], 0))
         + encode_s15Fixed16(value.matrix)
         + encode_uInt16(n_in)
@@ -451,7 +324,7 @@ def _write_clut(clut: CLUT) -> bytes:
 
 
 def _read_lut_ab(data: bytes, signature: str) -> LutAToB | LutBToA:
-    _check_header(data, signature, 32)
+    check_type_header(data, signature, 32)
     inputs, outputs = data[8], data[9]
     _check_channels(inputs, outputs, signature)
     offset_b, offset_matrix, offset_m, offset_clut, offset_a = (
@@ -498,7 +371,7 @@ def _write_lut_ab(value: LutAToB | LutBToA, signature: str) -> bytes:
         if name in elements:
             offsets[name] = 32 + len(body)
             body += elements[name]
-    head = _start(signature) + bytes((inputs, outputs, 0, 0))
+    head = type_header(signature) + bytes((inputs, outputs, 0, 0))
     for name in ("B", "matrix", "M", "CLUT", "A"):
         head += encode_uInt32(offsets.get(name, 0))
     return head + body

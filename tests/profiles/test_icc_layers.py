@@ -24,6 +24,7 @@ TAG_LAYER_MODULES = (
     "profiles.icc.curves",
     "profiles.icc.clut",
     "profiles.icc.lut",
+    "profiles.icc.text_types",
     "profiles.icc.types",
     "profiles.icc.tags",
     "profiles.icc.profile",
