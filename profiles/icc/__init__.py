@@ -1,12 +1,14 @@
 """ICC profiles: read and write display profiles (ICC.1 v4 and v2).
 
 Layers, lowest first: :mod:`~profiles.icc.binary` (big-endian primitives),
-:mod:`~profiles.icc.types` (a reader and a writer per tag type),
-:mod:`~profiles.icc.tags` (tag signature → permitted types by version),
-:mod:`~profiles.icc.profile` (header, tag table, profile ID, files),
-:mod:`~profiles.icc.curves` (``para``/``curv`` curves shared with the model)
-and :mod:`~profiles.icc.build` (a matrix/TRC or LUT display profile from numbers),
-the only layer that assembles profiles: the tag-type modules never import it.
+:mod:`~profiles.icc.curves` (``para``/``curv`` curves shared with the model),
+:mod:`~profiles.icc.clut` and :mod:`~profiles.icc.lut` (the LUT tag values),
+:mod:`~profiles.icc.types` with :mod:`~profiles.icc.text_types` (a reader and a
+writer per tag type), :mod:`~profiles.icc.tags` (tag signature → permitted types
+by version), :mod:`~profiles.icc.header` and :mod:`~profiles.icc.profile` (header,
+tag table, profile ID, files) and :mod:`~profiles.icc.build` (a matrix/TRC or LUT
+display profile from numbers), the only layer that assembles profiles: the layers
+below never import it.
 """
 
 from __future__ import annotations

@@ -11,7 +11,6 @@ profile ID (MD5, ICC.1:2010 7.2.18).
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
 import os
 import struct
 from dataclasses import dataclass, field
@@ -34,6 +33,14 @@ from profiles.icc.binary import (
     pad4,
 )
 from profiles.icc.curves import Curve, ParametricCurve, TabulatedCurve
+from profiles.icc.header import (
+    D50_XYZ,
+    HEADER_SIZE,
+    MAX_PROFILE_BYTES,
+    PCS_ILLUMINANT_XYZ,
+    TagEntry,
+    compute_profile_id,
+)
 from profiles.icc.tags import (
     REQUIRED_TAGS_DISPLAY_MATRIX_TRC,
     TAG_SPECS,
@@ -54,57 +61,8 @@ __all__ = [
     "write_profile",
 ]
 
-HEADER_SIZE = 128
-
-#: Largest file :func:`read_profile` accepts (real LUT profiles are a few MB).
-MAX_PROFILE_BYTES = 256 * 1024 * 1024
-
-#: The PCS illuminant D50 as ICC.1:2010 7.2.16 gives it, relative (Y = 1).
-D50_XYZ: NDArray[np.float64] = np.array([0.9642, 1.0, 0.8249])
-
-#: D50 as the header stores it (0000F6D6h, 00010000h, 0000D32Dh), decoded.
-PCS_ILLUMINANT_XYZ: NDArray[np.float64] = decode_s15Fixed16(encode_s15Fixed16(D50_XYZ), 0, 3)
-
 _ZERO_SIGNATURE = "\0\0\0\0"
 _SUPPORTED_MAJOR_VERSIONS = (2, 4)
-
-
-@dataclass(frozen=True)
-class TagEntry:
-    """One row of a tag table as read from a file.
-
-    Attributes
-    ----------
-    signature
-        Tag signature, e.g. ``'rTRC'``.
-    offset
-        Byte offset of the element from the start of the profile.
-    size
-        Element size in bytes, without padding.
-    type_signature
-        The element's type signature, e.g. ``'curv'``.
-    """
-
-    signature: str
-    offset: int
-    size: int
-    type_signature: str
-
-
-def compute_profile_id(data: bytes) -> bytes:
-    """Return the ICC profile ID of a whole encoded profile.
-
-    MD5 (RFC 1321) of the profile with the header's profile flags (bytes
-    44–47), rendering intent (64–67) and profile ID (84–99) set to zero
-    (ICC.1:2010 7.2.18).
-    """
-    if len(data) < HEADER_SIZE:
-        raise ProfileError(f"a profile ID needs a {HEADER_SIZE}-byte header, got {len(data)}")
-    zeroed = bytearray(data)
-    zeroed[44:48] = bytes(4)
-    zeroed[64:68] = bytes(4)
-    zeroed[84:100] = bytes(16)
-    return hashlib.md5(zeroed).digest()
 
 
 @dataclass(eq=False)

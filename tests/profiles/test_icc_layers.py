@@ -27,6 +27,7 @@ TAG_LAYER_MODULES = (
     "profiles.icc.text_types",
     "profiles.icc.types",
     "profiles.icc.tags",
+    "profiles.icc.header",
     "profiles.icc.profile",
 )
 
