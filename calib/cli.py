@@ -7,6 +7,7 @@ runs, so ``calib --help`` does not pay for numpy, scipy or colour.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 import warnings
 
@@ -79,8 +80,17 @@ def _expected_errors() -> tuple[type[BaseException], ...]:
     return (CalibError, DriverError, FileFormatError, OSError)
 
 
+#: The fits solve many small least-squares problems (tens of parameters): a threaded BLAS
+#: spends far more time waking its threads than computing, 20 x more for a matrix-shaper
+#: fit on a loaded 2-core machine (2.1 s against 0.1 s). One thread, unless the user chose;
+#: set before numpy first loads (the commands import it when they run).
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run the CLI; print expected failures as one line, exit non-zero."""
+    for variable in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(variable, "1")
     args = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in args
     # colour-science warns on import when matplotlib (our optional `plot` extra)
@@ -120,6 +130,6 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(70)
 
 
-def _one_line(exc: BaseException) -> str:
+def _one_line(exc: BaseException | str) -> str:
     text = " ".join(str(exc).split())
     return text or type(exc).__name__

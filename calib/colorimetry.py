@@ -34,7 +34,7 @@ def XYZ_to_Lab_relative(XYZ: ArrayLike, white_XYZ: ArrayLike) -> NDArray[np.floa
     white_XYZ = np.asarray(white_XYZ, dtype=float)
     Y_w = white_XYZ[..., 1:2]
     illuminant_xy = colour.XYZ_to_xy(white_XYZ)
-    return colour.XYZ_to_Lab(XYZ / Y_w, illuminant_xy)
+    return np.asarray(colour.XYZ_to_Lab(XYZ / Y_w, illuminant_xy), dtype=np.float64)
 
 
 _EPSILON = (6.0 / 29.0) ** 3

@@ -87,7 +87,8 @@ def read_resume_state(path: Path) -> ResumeState:
         raise CalibError(f"{path}: TRISTIM_SETUP is not a JSON object")
     done: dict[str, MeasuredPatch] = {}
     for index, sample_id in enumerate(journal.sample_ids):
-        reading = Reading(tuple(float(v) for v in journal.XYZ_cd_m2[index]), 0.0, 0.0, "journal")
+        X, Y, Z = (float(v) for v in journal.XYZ_cd_m2[index])
+        reading = Reading((X, Y, Z), 0.0, 0.0, "journal")
         done[sample_id] = MeasuredPatch(index, sample_id, journal.RGB[index], reading)
     return ResumeState(spec, adaptive, setup, _timing_of(setup, path), done)
 

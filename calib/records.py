@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from calib.model.base import DisplayModel
     from calib.patches import Plan
     from calib.timing.settle import SettleModel
-    from profiles.icc.profile import Profile
+    from profiles.icc.profile import ICCProfile
 
 __all__ = [
     "CalibrationReport",
@@ -107,7 +107,7 @@ class FitResult:
 
     model: DisplayModel
     report: FitReport
-    profile: Profile | None = None
+    profile: ICCProfile | None = None
 
 
 @dataclass(frozen=True)

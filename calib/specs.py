@@ -221,9 +221,12 @@ def _checked(name: str, value: Any, annotation: str, where: object) -> Any:
     if value is None and "None" in parts:
         return value
     for part in parts:
-        accepted = kinds.get(part, ())
-        if isinstance(value, accepted) and not (part != "bool" and isinstance(value, bool)):
-            return float(value) if part == "float" else value
+        if isinstance(value, bool) != (part == "bool"):
+            continue
+        if part == "float" and isinstance(value, int | float):
+            return float(value)
+        if isinstance(value, kinds.get(part, ())):
+            return value
     raise CalibError(
         f"{where}: TRISTIM_SETUP {name} is {json.dumps(value)}, not a {annotation.replace(' ', '')}"
     )

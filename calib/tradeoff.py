@@ -10,7 +10,7 @@ is known.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -69,16 +69,25 @@ def _fit_or_none(method: str, RGB: NDArray, XYZ: NDArray, white: NDArray):
             return None
 
 
+def cost_of(points: Sequence[TradeoffPoint]) -> Callable[[TradeoffPoint], float]:
+    """Return the cost of a point: its measuring time when every point has one, else its
+    patch count."""
+    use_time = all(p.measuring_time_s is not None for p in points)
+
+    def cost(p: TradeoffPoint) -> float:
+        if use_time and p.measuring_time_s is not None:
+            return float(p.measuring_time_s)
+        return float(p.patches)
+
+    return cost
+
+
 def pareto_front(points: Sequence[TradeoffPoint]) -> list[TradeoffPoint]:
     """Mark the points no other point beats on both cost and mean ΔE2000.
 
     Cost is the measuring time when every point has one, else the patch count.
     """
-    use_time = all(p.measuring_time_s is not None for p in points)
-
-    def cost(p: TradeoffPoint) -> float:
-        return float(p.measuring_time_s if use_time else p.patches)
-
+    cost = cost_of(points)
     marked = []
     for p in points:
         dominated = any(

@@ -7,7 +7,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from calib.tradeoff import TradeoffPoint
+from calib.tradeoff import TradeoffPoint, cost_of
 
 __all__ = ["plot_tradeoff"]
 
@@ -23,12 +23,10 @@ def plot_tradeoff(
     from matplotlib.figure import Figure
 
     use_time = all(p.measuring_time_s is not None for p in points)
+    cost = cost_of(points)
     figure = Figure(figsize=(7.0, 4.5), dpi=100)
     FigureCanvasAgg(figure)
     axes = figure.add_subplot()
-
-    def cost(p: TradeoffPoint) -> float:
-        return float(p.measuring_time_s if use_time else p.patches)
 
     for model in dict.fromkeys(p.model for p in points):
         own = sorted((p for p in points if p.model == model), key=cost)

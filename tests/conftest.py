@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
-# As calib/__init__.py does: one BLAS thread, set before numpy first loads.
+# As calib.cli.main does: one BLAS thread, set before numpy first loads.
 for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_variable, "1")
 NUMPY_LOADED_EARLY = "numpy" in sys.modules

@@ -288,7 +288,8 @@ def _measure_within(
     Readings take longer in the dark, so a round's cost is known only as it goes: each
     chunk is estimated from the slowest chunk so far (the first from the run's mean).
     """
-    done_RGB, done_XYZ = [], []
+    done_RGB: list[NDArray[np.float64]] = []
+    done_XYZ: list[NDArray[np.float64]] = []
     slowest_s = 0.0
     for start in range(0, len(RGB), chunk):
         part = RGB[start : start + chunk]

@@ -38,7 +38,7 @@ class ReadingCheck:
 
     def delta_E(self, RGB: NDArray[np.float64], XYZ_cd_m2: NDArray[np.float64]) -> float | None:
         """Return the reading's ΔE2000 from the prediction, or ``None`` before any fit."""
-        if self.model is None:
+        if self.model is None or self.white_XYZ_cd_m2 is None:
             return None
         value = model_delta_E(
             self.model,

@@ -26,10 +26,11 @@ def probe_port(port: str, timeout_s: float = 0.5) -> str | None:
     Each driver's probe sends only its identity query (K-10 ``P0``, CR ``RC Model``,
     specbos ``*idn?``) and closes the port again.
     """
-    from drivers.registry import COLORIMETERS
+    from drivers.registry import COLORIMETERS, colorimeter_class
 
-    for cls in COLORIMETERS.values():
-        identity = cls.probe(port, timeout_s=timeout_s)
+    for name in COLORIMETERS:
+        driver: Any = colorimeter_class(name)
+        identity = driver.probe(port, timeout_s=timeout_s)
         if identity is not None:
             return identity
     return None

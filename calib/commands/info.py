@@ -160,47 +160,69 @@ def describe_profile(profile: Any, *, path: str | None = None) -> dict[str, Any]
     path
         The file it was read from, for the report.
     """
-    import numpy as np
-
-    from profiles.icc.curves import ParametricCurve, TabulatedCurve
-
-    major, minor, bugfix = profile.version
-    intent = profile.rendering_intent
     info: dict[str, Any] = {
         "file": path,
         "description": profile.description,
         "copyright": profile.copyright,
-        "header": {
-            "version": f"{major}.{minor}.{bugfix}",
-            "device_class": _signature(profile.device_class),
-            "device_class_name": _CLASS_NAMES.get(profile.device_class, "unknown"),
-            "colour_space": _signature(profile.colour_space),
-            "pcs": _signature(profile.pcs),
-            "rendering_intent": intent,
-            "rendering_intent_name": _INTENT_NAMES.get(intent, "unknown"),
-            "created": None if profile.created is None else profile.created.isoformat(),
-            "creator": _signature(profile.creator),
-            "cmm": _signature(profile.cmm),
-            "platform": _signature(profile.platform),
-            "manufacturer": _signature(profile.manufacturer),
-            "model": _signature(profile.model),
-            "flags": profile.flags,
-            "attributes": profile.attributes,
-            "illuminant_XYZ": _numbers(profile.illuminant_XYZ),
-        },
+        "header": _header(profile),
+        "profile_id": _profile_id(profile),
     }
-    if major < 4:
+    tags = _tags(profile)
+    info["tags"] = tags
+    chad_inverse = _chad_inverse(profile.chad)
+    info["chad"] = None if profile.chad is None else profile.chad.tolist()
+    info.update(_whites(profile, chad_inverse))
+    info["luminance_cd_m2"] = profile.luminance_cd_m2
+    info["colorants"] = _colorants(profile, chad_inverse)
+    info["trc"] = _trcs(profile)
+    info["is_matrix_trc"] = profile.is_matrix_trc
+    info["unknown_tags"] = [
+        {"signature": row["signature"], "type": row["type"], "size": row["size"]}
+        for row in tags
+        if not row["decoded"]
+    ]
+    info["problems"] = profile.validate()
+    return info
+
+
+def _header(profile: Any) -> dict[str, Any]:
+    major, minor, bugfix = profile.version
+    intent = profile.rendering_intent
+    return {
+        "version": f"{major}.{minor}.{bugfix}",
+        "device_class": _signature(profile.device_class),
+        "device_class_name": _CLASS_NAMES.get(profile.device_class, "unknown"),
+        "colour_space": _signature(profile.colour_space),
+        "pcs": _signature(profile.pcs),
+        "rendering_intent": intent,
+        "rendering_intent_name": _INTENT_NAMES.get(intent, "unknown"),
+        "created": None if profile.created is None else profile.created.isoformat(),
+        "creator": _signature(profile.creator),
+        "cmm": _signature(profile.cmm),
+        "platform": _signature(profile.platform),
+        "manufacturer": _signature(profile.manufacturer),
+        "model": _signature(profile.model),
+        "flags": profile.flags,
+        "attributes": profile.attributes,
+        "illuminant_XYZ": _numbers(profile.illuminant_XYZ),
+    }
+
+
+def _profile_id(profile: Any) -> dict[str, Any]:
+    if profile.version[0] < 4:
         status = "none (v2 profiles have no profile ID)"
     elif not any(profile.profile_id):
         status = "not set"
     else:
         status = "verifies" if profile.profile_id_valid else "does NOT verify"
-    info["profile_id"] = {
+    return {
         "hex": profile.profile_id.hex() if any(profile.profile_id) else None,
         "status": status,
         "verifies": profile.profile_id_valid,
     }
 
+
+def _tags(profile: Any) -> list[dict[str, Any]]:
     first_at: dict[int, str] = {}
     tags = []
     for entry in profile.tag_table:
@@ -220,31 +242,38 @@ def describe_profile(profile: Any, *, path: str | None = None) -> dict[str, Any]
         else:
             first_at[entry.offset] = entry.signature
         tags.append(row)
-    info["tags"] = tags
+    return tags
 
-    chad = profile.chad
-    chad_inverse = None
-    if chad is not None:
-        with np.errstate(all="ignore"):
-            try:
-                chad_inverse = np.linalg.inv(chad)
-            except np.linalg.LinAlgError:
-                chad_inverse = None
-    info["chad"] = None if chad is None else chad.tolist()
 
+def _chad_inverse(chad: Any) -> Any:
+    import numpy as np
+
+    if chad is None:
+        return None
+    with np.errstate(all="ignore"):
+        try:
+            return np.linalg.inv(chad)
+        except np.linalg.LinAlgError:
+            return None
+
+
+def _whites(profile: Any, chad_inverse: Any) -> dict[str, Any]:
     white = profile.white_XYZ
-    info["white"] = None
+    out: dict[str, Any] = {"white": None, "adopted_white": None}
     if white is not None:
-        info["white"] = {"XYZ": _numbers(white), "xy": _xy(white)}
-    info["adopted_white"] = None
+        out["white"] = {"XYZ": _numbers(white), "xy": _xy(white)}
     if chad_inverse is not None and white is not None:
         # v4: wtpt is D50 and chad⁻¹ gives the display white; v2 (ours): wtpt is that
         # white already, and chad⁻¹ · D50 gives it again.
         from profiles.icc.profile import PCS_ILLUMINANT_XYZ
 
         adopted = chad_inverse @ PCS_ILLUMINANT_XYZ
-        info["adopted_white"] = {"XYZ": _numbers(adopted), "xy": _xy(adopted)}
-    info["luminance_cd_m2"] = profile.luminance_cd_m2
+        out["adopted_white"] = {"XYZ": _numbers(adopted), "xy": _xy(adopted)}
+    return out
+
+
+def _colorants(profile: Any, chad_inverse: Any) -> dict[str, Any] | None:
+    import numpy as np
 
     colorants: dict[str, Any] = {}
     for channel, signature in _COLORANT_TAGS.items():
@@ -257,7 +286,11 @@ def describe_profile(profile: Any, *, path: str | None = None) -> dict[str, Any]
             item["XYZ"] = _numbers(measured)
             item["xy"] = _xy(measured)
         colorants[channel] = item
-    info["colorants"] = colorants or None
+    return colorants or None
+
+
+def _trcs(profile: Any) -> dict[str, Any] | None:
+    from profiles.icc.curves import ParametricCurve, TabulatedCurve
 
     trc: dict[str, Any] = {}
     for channel, signature in _TRC_TAGS.items():
@@ -266,15 +299,7 @@ def describe_profile(profile: Any, *, path: str | None = None) -> dict[str, Any]
             trc[channel] = _curve_summary(curve)
         elif signature in profile.tags:
             trc[channel] = _curve_summary(None)
-    info["trc"] = trc or None
-    info["is_matrix_trc"] = profile.is_matrix_trc
-    info["unknown_tags"] = [
-        {"signature": row["signature"], "type": row["type"], "size": row["size"]}
-        for row in tags
-        if not row["decoded"]
-    ]
-    info["problems"] = profile.validate()
-    return info
+    return trc or None
 
 
 # -- text ---------------------------------------------------------------------

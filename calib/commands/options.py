@@ -45,6 +45,9 @@ __all__ = [
 ]
 
 F = TypeVar("F", bound=Callable[..., Any])
+#: What click's option decorators take and give.
+Command = Callable[..., Any]
+Decorator = Callable[[Command], Command]
 
 #: ``sim`` (the built-in simulator) and the serial colorimeter drivers.
 METER_NAMES = ("sim", *COLORIMETERS)
@@ -53,10 +56,11 @@ MODEL_NAMES = MODEL_CHOICES
 REFERENCE_NAMES = tuple(REFERENCE_COLOURSPACES)
 
 
-def _apply(function: F, decorators: list[Callable[[F], F]]) -> F:
+def _apply(function: F, decorators: list[Decorator]) -> F:
+    decorated: Command = function
     for decorator in reversed(decorators):
-        function = decorator(function)
-    return function
+        decorated = decorator(decorated)
+    return decorated  # type: ignore[return-value]  # click keeps the signature it adds to
 
 
 def model_option(function: F) -> F:
@@ -107,7 +111,7 @@ def references_from(text: str) -> tuple[str, ...]:
         raise click.BadParameter(str(exc), param_hint="--vs") from None
 
 
-def _device_decorators() -> list[Callable[[F], F]]:
+def _device_decorators() -> list[Decorator]:
     return [
         click.option(
             "--meter",
@@ -202,7 +206,7 @@ def _device_decorators() -> list[Callable[[F], F]]:
     ]
 
 
-def _run_decorators() -> list[Callable[[F], F]]:
+def _run_decorators() -> list[Decorator]:
     return [
         click.option(
             "--settle",
@@ -236,7 +240,7 @@ def _run_decorators() -> list[Callable[[F], F]]:
     ]
 
 
-def device_options(function: F | None = None, *, run_options: bool = True) -> F | Callable[[F], F]:
+def device_options(function: Command | None = None, *, run_options: bool = True) -> Any:
     """--meter, --port, --pattern and the generators' options, --display, --seed,
     --bit-depth; with ``run_options`` also --settle, --journal, --resume.
 
@@ -245,8 +249,10 @@ def device_options(function: F | None = None, *, run_options: bool = True) -> F 
     INFO log lines) on stderr.
     """
     if function is None:
-        return lambda f: device_options(f, run_options=run_options)  # type: ignore[return-value]
-    decorators = _device_decorators() + (_run_decorators() if run_options else [])
+        return functools.partial(device_options, run_options=run_options)
+    decorators = _device_decorators()
+    if run_options:
+        decorators += _run_decorators()
     return _apply(showing_notices(function), decorators)
 
 

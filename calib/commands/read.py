@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 from typing import Any
 
 import click
 
+from drivers.registry import COLORIMETERS
+
 __all__ = ["command", "reading_record", "xy_to_CCT_Robertson1968"]
 
-_METERS = ("k10", "cr", "specbos")
 
 # Robertson (1968) isotemperature lines: reciprocal megakelvin, CIE 1960 u, v, slope t
 # (Wyszecki & Stiles, Color Science, 2nd ed., table 1(3.11)).
@@ -152,7 +154,9 @@ def _parse_option(text: str) -> tuple[str, Any]:
 
 
 @click.command("read")
-@click.option("--meter", type=click.Choice(_METERS), required=True, help="Instrument kind.")
+@click.option(
+    "--meter", type=click.Choice(tuple(COLORIMETERS)), required=True, help="Instrument kind."
+)
 @click.option("--port", required=True, help="Device path or pyserial URL of the instrument.")
 @click.option(
     "--count", type=click.IntRange(min=1), default=1, show_default=True, help="Readings to take."
@@ -185,7 +189,8 @@ def command(
     from drivers.registry import open_colorimeter
 
     driver_options = dict(_parse_option(text) for text in options)
-    with open_colorimeter(meter, port, timeout_s=timeout_s, **driver_options) as colorimeter:
+    opened = open_colorimeter(meter, port, timeout_s=timeout_s, **driver_options)
+    with contextlib.closing(opened) as colorimeter:
         if not as_json:
             click.echo(f"{colorimeter.identity} on {port}")
         for index in range(1, count + 1):

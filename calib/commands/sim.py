@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
+import sys
+
 import click
 
-__all__ = ["command"]
+from drivers.sim.serve import GENERATOR_ENDPOINTS, WIRES
 
-_METERS = ("k10", "cr", "specbos")
-#: drivers.sim.serve.GENERATOR_ENDPOINTS (a test keeps them equal).
-_GENERATORS = ("resolve", "pgenerator")
+__all__ = ["command"]
 
 _FAULT_HELP = (
     "Inject a fault, KIND[=ARG][@TARGET][#N[xCOUNT|+]]: KIND is drop, truncate[=BYTES], "
@@ -35,27 +36,13 @@ def _parse_resolution(ctx: click.Context, param: click.Parameter, value: str) ->
     return int(width), int(height)
 
 
-def _show_generator_progress() -> None:
-    """Show the simulated generator's INFO lines (connections, drops) on stderr."""
-    import logging
-
-    if logging.getLogger().handlers:  # --debug shows everything already
-        return
-    handler = logging.StreamHandler()
-    handler.setFormatter(logging.Formatter("calib sim serve: %(message)s"))
-    for name in ("drivers.sim.resolve_client", "drivers.sim.pgenerator_server"):
-        logger = logging.getLogger(name)
-        logger.setLevel(logging.INFO)
-        logger.addHandler(handler)
-
-
 @click.group("sim")
 def command() -> None:
     """Simulated instruments behind real pseudo-terminals."""
 
 
 @command.command("serve")
-@click.option("--meter", type=click.Choice(_METERS), required=True, help="Protocol to speak.")
+@click.option("--meter", type=click.Choice(tuple(WIRES)), required=True, help="Protocol to speak.")
 @click.option("--display", default="ips", show_default=True, help="Simulated display preset.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the meter noise.")
 @click.option(
@@ -83,7 +70,7 @@ def command() -> None:
 @click.option("--fault", "faults", multiple=True, metavar="SPEC", help=_FAULT_HELP)
 @click.option(
     "--generator",
-    type=click.Choice(_GENERATORS),
+    type=click.Choice(GENERATOR_ENDPOINTS),
     default=None,
     help="Also act as a network pattern generator that sets the simulated display: resolve "
     "(a Resolve client connecting to --connect) or pgenerator (a PGenerator on --listen).",
@@ -168,26 +155,37 @@ def serve(
 
     from drivers.sim.serve import serve as run
 
-    _show_generator_progress()
     try:
-        status = run(
-            meter,
-            display=display,
-            seed=seed,
-            speed=speed,
-            faults=parsed,
-            patch=patch,
-            window_percent=window_percent,
-            generator=generator,
-            connect=connect,
-            listen=listen,
-            pipeline_delay_s=pipeline_delay_s,
-            response_time_s=response_time_s,
-            drop_after=drop_after,
-            resolution=resolution,
-            discovery=discovery,
-        )
+        with _showing_notices():
+            status = run(
+                meter,
+                display=display,
+                seed=seed,
+                speed=speed,
+                faults=parsed,
+                patch=patch,
+                window_percent=window_percent,
+                generator=generator,
+                connect=connect,
+                listen=listen,
+                pipeline_delay_s=pipeline_delay_s,
+                response_time_s=response_time_s,
+                drop_after=drop_after,
+                resolution=resolution,
+                discovery=discovery,
+            )
     except ValueError as exc:
         raise CalibError(str(exc)) from exc
     if status:
         raise click.exceptions.Exit(status)
+
+
+def _showing_notices() -> contextlib.AbstractContextManager[None]:
+    """Show the simulated generator's INFO lines (connections, drops) on stderr."""
+    import logging
+
+    from calib.progress import notice_handler
+
+    if logging.getLogger().handlers:  # --debug shows everything already
+        return contextlib.nullcontext()
+    return notice_handler(sys.stderr, prefix="calib sim serve")

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from calib.commands.calibrate import SIM_PRESETS
+from calib.commands.options import SIM_PRESETS
 
 
 @click.command("tradeoff")
@@ -80,19 +80,22 @@ def command(measurements, preset, models, patch_counts, out_dir, seed, as_json) 
         source = str(measurements)
     else:
         preset = preset or "ips"
-        kwargs = {"patch_counts": counts} if counts else {}
-        points = tradeoff_display(preset, models=names, seed=seed, **kwargs)
+        if counts:
+            points = tradeoff_display(preset, models=names, seed=seed, patch_counts=counts)
+        else:
+            points = tradeoff_display(preset, models=names, seed=seed)
         source = f"simulated display {preset}"
-    result = {"source": source, "points": [p.as_dict() for p in points]}
+    rows = [p.as_dict() for p in points]
+    result = {"source": source, "points": rows}
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         from profiles.atomic import write_atomic
 
         write_atomic(out_dir / "tradeoff.json", json.dumps(result, indent=1))
         buffer = io.StringIO()
-        writer = csv.DictWriter(buffer, fieldnames=list(result["points"][0]))
+        writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
         writer.writeheader()
-        writer.writerows(result["points"])
+        writer.writerows(rows)
         write_atomic(out_dir / "tradeoff.csv", buffer.getvalue())
         from calib.tradeoff_plot import plot_tradeoff
 

@@ -101,3 +101,24 @@ def test_the_commands_offer_what_the_registries_hold(command: str) -> None:
     if "references" in params:
         help_text = params["references"].help or ""
         assert all(ref in help_text for ref in _registry_keys("references"))
+
+
+def test_importing_calib_changes_no_environment_and_the_cli_sets_one_blas_thread() -> None:
+    import os
+
+    code = (
+        "import os, calib, calib.calibrate, calib.fit\n"
+        "before = os.environ.get('OPENBLAS_NUM_THREADS')\n"
+        "from calib.cli import main\n"
+        "try:\n"
+        "    main(['--version'])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print(before, os.environ.get('OPENBLAS_NUM_THREADS'))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split()[-2:] == ["None", "1"]

@@ -115,9 +115,6 @@ def test_garbage_from_the_server_drops_the_connection_not_the_client() -> None:
 
 def test_start_simulation_checks_its_generator_options() -> None:
     assert GENERATOR_ENDPOINTS == ("resolve", "pgenerator")
-    from calib.commands.sim import _GENERATORS
-
-    assert _GENERATORS == GENERATOR_ENDPOINTS
     with pytest.raises(ValueError, match="unknown generator 'madvr'"):
         start_simulation("k10", generator="madvr")
     with pytest.raises(ValueError, match="--connect is for --generator resolve"):
