@@ -31,15 +31,29 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import ctypes.util
-import functools
 import os
 import weakref
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from profiles.errors import FileFormatError
+from profiles.lcms_binding import (
+    CIEXYZ,
+    LCMS_USED_AS,
+    TYPE_RGB_DBL,
+    TYPE_XYZ_DBL,
+    LittleCMSError,
+    LittleCMSNotFoundError,
+    TYPE_Lab_DBL,
+    cmsFLAGS_NOCACHE,
+    cmsFLAGS_NOOPTIMIZE,
+    cmsInfoDescription,
+    int_to_signature,
+    lcms_version,
+    load_library,
+    signature_to_int,
+)
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -67,133 +81,6 @@ INTENTS: dict[str, int] = {
     "absolute": 3,
 }
 
-_MISSING_MESSAGE = "LittleCMS (liblcms2) not found: apt-get install liblcms2-2"
-
-# Pixel formats, from the macros in lcms2.h:
-# FLOAT_SH(1) | COLORSPACE_SH(PT_x) | CHANNELS_SH(3) | BYTES_SH(0).
-_PT_XYZ, _PT_Lab, _PT_RGB = 9, 10, 4
-
-
-def _double_format(colour_type: int) -> int:
-    return (1 << 22) | (colour_type << 16) | (3 << 3)
-
-
-_TYPE_RGB_DBL = _double_format(_PT_RGB)
-_TYPE_Lab_DBL = _double_format(_PT_Lab)
-_TYPE_XYZ_DBL = _double_format(_PT_XYZ)
-
-_cmsFLAGS_NOOPTIMIZE = 0x0100
-_cmsFLAGS_NOCACHE = 0x0040
-_LCMS_USED_AS = {"input": 0, "output": 1, "proof": 2}
-_cmsInfoDescription = 0
-
-
-class LittleCMSNotFoundError(RuntimeError, OSError):
-    """The LittleCMS 2 shared library could not be loaded."""
-
-
-class LittleCMSError(FileFormatError):
-    """LittleCMS refused a profile or a transform; the message names the file."""
-
-
-def signature_to_int(signature: str) -> int:
-    """Return the big-endian integer of a four-character ICC signature.
-
-    Examples
-    --------
-    >>> hex(signature_to_int("wtpt"))
-    '0x77747074'
-    """
-    raw = signature.encode("ascii")
-    if len(raw) != 4:
-        raise ValueError(f"an ICC signature has 4 characters, got {signature!r}")
-    return int.from_bytes(raw, "big")
-
-
-def _int_to_signature(value: int) -> str:
-    return value.to_bytes(4, "big").decode("latin-1")
-
-
-class _CIEXYZ(ctypes.Structure):
-    _fields_ = [("X", ctypes.c_double), ("Y", ctypes.c_double), ("Z", ctypes.c_double)]
-
-
-_ERROR_HANDLER = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_uint32, ctypes.c_char_p)
-
-
-class _Library:
-    """The loaded library, its private context and the last error it logged."""
-
-    def __init__(self, lib: ctypes.CDLL) -> None:
-        self.lib = lib
-        self.last_error = ""
-        self._declare()
-        # A private context keeps our error handler away from other users of
-        # LittleCMS in the same process.
-        self.context = lib.cmsCreateContext(None, None)
-        if not self.context:
-            raise LittleCMSNotFoundError("LittleCMS (liblcms2): cmsCreateContext failed")
-        self._handler = _ERROR_HANDLER(self._log_error)
-        lib.cmsSetLogErrorHandlerTHR(self.context, self._handler)
-
-    def _log_error(self, context: Any, code: int, text: bytes | None) -> None:
-        self.last_error = (text or b"").decode("utf-8", "replace")
-
-    def take_error(self) -> str:
-        text, self.last_error = self.last_error, ""
-        return text
-
-    def _declare(self) -> None:
-        lib = self.lib
-        vp, u32, i32, dbl = ctypes.c_void_p, ctypes.c_uint32, ctypes.c_int, ctypes.c_double
-        signatures: dict[str, tuple[Any, list[Any]]] = {
-            "cmsCreateContext": (vp, [vp, vp]),
-            "cmsSetLogErrorHandlerTHR": (None, [vp, _ERROR_HANDLER]),
-            "cmsOpenProfileFromMemTHR": (vp, [vp, ctypes.c_char_p, u32]),
-            "cmsCloseProfile": (i32, [vp]),
-            "cmsCreateLab4ProfileTHR": (vp, [vp, vp]),
-            "cmsCreateXYZProfileTHR": (vp, [vp]),
-            "cmsCreateTransformTHR": (vp, [vp, vp, u32, vp, u32, u32, u32]),
-            "cmsDoTransform": (None, [vp, vp, vp, u32]),
-            "cmsDeleteTransform": (None, [vp]),
-            "cmsIsMatrixShaper": (i32, [vp]),
-            "cmsIsCLUT": (i32, [vp, u32, u32]),
-            "cmsIsTag": (i32, [vp, u32]),
-            "cmsReadTag": (vp, [vp, u32]),
-            "cmsGetColorSpace": (u32, [vp]),
-            "cmsGetPCS": (u32, [vp]),
-            "cmsGetDeviceClass": (u32, [vp]),
-            "cmsGetProfileVersion": (dbl, [vp]),
-            "cmsGetProfileInfoASCII": (
-                u32,
-                [vp, i32, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p, u32],
-            ),
-            "cmsGetEncodedCMMversion": (i32, []),
-        }
-        for name, (restype, argtypes) in signatures.items():
-            function = getattr(lib, name)
-            function.restype = restype
-            function.argtypes = argtypes
-
-
-@functools.cache
-def _library() -> _Library:
-    """Load LittleCMS once; raise :class:`LittleCMSNotFoundError` if absent."""
-    names = [ctypes.util.find_library("lcms2"), "liblcms2.so.2"]
-    for name in names:
-        if not name:
-            continue
-        try:
-            return _Library(ctypes.CDLL(name))
-        except (OSError, AttributeError):
-            continue
-    raise LittleCMSNotFoundError(_MISSING_MESSAGE)
-
-
-def lcms_version() -> int:
-    """Return the LittleCMS version as an integer (2.14 -> 2140)."""
-    return int(_library().lib.cmsGetEncodedCMMversion())
-
 
 class Profile:
     """An open LittleCMS profile handle; a context manager.
@@ -207,12 +94,12 @@ class Profile:
         self._handle: int | None = handle
         self.name = name
         # Bind the close function now, so a finalizer never has to load the library.
-        self._finalizer = weakref.finalize(self, _library().lib.cmsCloseProfile, handle)
+        self._finalizer = weakref.finalize(self, load_library().lib.cmsCloseProfile, handle)
 
     @classmethod
     def lab_d50(cls) -> Profile:
         """Return LittleCMS's built-in CIE L*a*b* v4 profile with a D50 white."""
-        library = _library()
+        library = load_library()
         handle = library.lib.cmsCreateLab4ProfileTHR(library.context, None)
         if not handle:
             raise LittleCMSError(f"LittleCMS: cannot create a Lab profile ({library.take_error()})")
@@ -221,7 +108,7 @@ class Profile:
     @classmethod
     def xyz(cls) -> Profile:
         """Return LittleCMS's built-in XYZ (D50 PCS) profile."""
-        library = _library()
+        library = load_library()
         handle = library.lib.cmsCreateXYZProfileTHR(library.context)
         if not handle:
             raise LittleCMSError(
@@ -255,38 +142,38 @@ class Profile:
     @property
     def colour_space(self) -> str:
         """Get the data colour space signature, e.g. ``"RGB "``."""
-        return _int_to_signature(_library().lib.cmsGetColorSpace(self.handle))
+        return int_to_signature(load_library().lib.cmsGetColorSpace(self.handle))
 
     @property
     def pcs(self) -> str:
         """Get the profile connection space signature, ``"XYZ "`` or ``"Lab "``."""
-        return _int_to_signature(_library().lib.cmsGetPCS(self.handle))
+        return int_to_signature(load_library().lib.cmsGetPCS(self.handle))
 
     @property
     def device_class(self) -> str:
         """Get the device class signature, e.g. ``"mntr"`` for a display."""
-        return _int_to_signature(_library().lib.cmsGetDeviceClass(self.handle))
+        return int_to_signature(load_library().lib.cmsGetDeviceClass(self.handle))
 
     @property
     def version(self) -> float:
         """Get the ICC version as a number, e.g. 2.2 or 4.3."""
-        return float(_library().lib.cmsGetProfileVersion(self.handle))
+        return float(load_library().lib.cmsGetProfileVersion(self.handle))
 
     @property
     def description(self) -> str:
         """Get the ``desc`` text (English), or ``""`` if there is none."""
-        lib = _library().lib
-        size = lib.cmsGetProfileInfoASCII(self.handle, _cmsInfoDescription, b"en", b"US", None, 0)
+        lib = load_library().lib
+        size = lib.cmsGetProfileInfoASCII(self.handle, cmsInfoDescription, b"en", b"US", None, 0)
         if size == 0:
             return ""
         buffer = ctypes.create_string_buffer(size)
-        lib.cmsGetProfileInfoASCII(self.handle, _cmsInfoDescription, b"en", b"US", buffer, size)
+        lib.cmsGetProfileInfoASCII(self.handle, cmsInfoDescription, b"en", b"US", buffer, size)
         return buffer.value.decode("latin-1")
 
     @property
     def is_matrix_shaper(self) -> bool:
         """Get whether the profile has matrix/TRC (or gray TRC) tags (``cmsIsMatrixShaper``)."""
-        return bool(_library().lib.cmsIsMatrixShaper(self.handle))
+        return bool(load_library().lib.cmsIsMatrixShaper(self.handle))
 
     def is_clut(self, intent: str | int = "relative", direction: str = "input") -> bool:
         """Return ``cmsIsCLUT``: whether the LUT tag of ``intent`` exists.
@@ -295,15 +182,17 @@ class Profile:
         (B2Ax) or ``"proof"``. LittleCMS itself falls back to A2B0 when the
         tag of the intent is missing; :meth:`has_tag` tells those apart.
         """
-        if direction not in _LCMS_USED_AS:
-            raise ValueError(f"direction must be one of {sorted(_LCMS_USED_AS)}, got {direction!r}")
+        if direction not in LCMS_USED_AS:
+            raise ValueError(f"direction must be one of {sorted(LCMS_USED_AS)}, got {direction!r}")
         return bool(
-            _library().lib.cmsIsCLUT(self.handle, _intent_number(intent), _LCMS_USED_AS[direction])
+            load_library().lib.cmsIsCLUT(
+                self.handle, _intent_number(intent), LCMS_USED_AS[direction]
+            )
         )
 
     def has_tag(self, signature: str) -> bool:
         """Return whether the tag ``signature`` (e.g. ``"A2B0"``) is present."""
-        return bool(_library().lib.cmsIsTag(self.handle, signature_to_int(signature)))
+        return bool(load_library().lib.cmsIsTag(self.handle, signature_to_int(signature)))
 
     def read_XYZ_tag(self, signature: str) -> NDArray[np.float64] | None:
         """Return an XYZType tag (``wtpt``, ``bkpt``, ``rXYZ``...) as ``(3,)``, or None.
@@ -313,10 +202,10 @@ class Profile:
         """
         if not self.has_tag(signature):
             return None
-        pointer = _library().lib.cmsReadTag(self.handle, signature_to_int(signature))
+        pointer = load_library().lib.cmsReadTag(self.handle, signature_to_int(signature))
         if not pointer:
             raise LittleCMSError(f"{self.name}: cannot read the {signature!r} tag")
-        value = ctypes.cast(pointer, ctypes.POINTER(_CIEXYZ)).contents
+        value = ctypes.cast(pointer, ctypes.POINTER(CIEXYZ)).contents
         return np.array([value.X, value.Y, value.Z])
 
     def read_colorants_XYZ(self) -> NDArray[np.float64] | None:
@@ -334,7 +223,7 @@ class Profile:
         """Return the ``chad`` tag as a 3×3 matrix (source white -> D50), or None."""
         if not self.has_tag("chad"):
             return None
-        pointer = _library().lib.cmsReadTag(self.handle, signature_to_int("chad"))
+        pointer = load_library().lib.cmsReadTag(self.handle, signature_to_int("chad"))
         if not pointer:
             raise LittleCMSError(f"{self.name}: cannot read the 'chad' tag")
         values = ctypes.cast(pointer, ctypes.POINTER(ctypes.c_double * 9)).contents
@@ -375,7 +264,7 @@ def open_profile(source: ProfileSource) -> Profile:
     else:
         path = Path(source)
         data, name = path.read_bytes(), str(path)
-    library = _library()
+    library = load_library()
     library.take_error()
     handle = library.lib.cmsOpenProfileFromMemTHR(library.context, data, len(data))
     if not handle:
@@ -410,7 +299,7 @@ def _transform(
         raise ValueError(f"expected an array of shape (..., 3), got {array.shape}")
     flat = np.ascontiguousarray(array.reshape(-1, 3))
     out = np.empty_like(flat)
-    library = _library()
+    library = load_library()
     with contextlib.ExitStack() as stack:
         profiles = []
         for item in (source, target):
@@ -426,7 +315,7 @@ def _transform(
             profiles[1].handle,
             target_format,
             intent_number,
-            _cmsFLAGS_NOOPTIMIZE | _cmsFLAGS_NOCACHE,
+            cmsFLAGS_NOOPTIMIZE | cmsFLAGS_NOCACHE,
         )
         if not transform:
             reason = library.take_error() or "unsupported combination"
@@ -484,7 +373,7 @@ def transform_RGB_to_Lab(
     [54.29, 80.81, 69.9]
     """
     with Profile.lab_d50() as lab:
-        return _transform(profile, _TYPE_RGB_DBL, lab, _TYPE_Lab_DBL, RGB, intent)
+        return _transform(profile, TYPE_RGB_DBL, lab, TYPE_Lab_DBL, RGB, intent)
 
 
 def transform_RGB_to_XYZ(
@@ -515,7 +404,7 @@ def transform_RGB_to_XYZ(
     [0.9642, 1.0, 0.8249]
     """
     with Profile.xyz() as xyz:
-        return _transform(profile, _TYPE_RGB_DBL, xyz, _TYPE_XYZ_DBL, RGB, intent)
+        return _transform(profile, TYPE_RGB_DBL, xyz, TYPE_XYZ_DBL, RGB, intent)
 
 
 def transform_Lab_to_RGB(
@@ -529,7 +418,7 @@ def transform_Lab_to_RGB(
     (out-of-gamut results may be clipped by the profile's curves).
     """
     with Profile.lab_d50() as lab:
-        return _transform(lab, _TYPE_Lab_DBL, profile, _TYPE_RGB_DBL, Lab, intent)
+        return _transform(lab, TYPE_Lab_DBL, profile, TYPE_RGB_DBL, Lab, intent)
 
 
 def transform_XYZ_to_RGB(
@@ -539,4 +428,4 @@ def transform_XYZ_to_RGB(
 ) -> NDArray[np.float64]:
     """Transform PCS XYZ (D50, white Y = 1) to device RGB in [0, 1] through ``profile``."""
     with Profile.xyz() as xyz:
-        return _transform(xyz, _TYPE_XYZ_DBL, profile, _TYPE_RGB_DBL, XYZ, intent)
+        return _transform(xyz, TYPE_XYZ_DBL, profile, TYPE_RGB_DBL, XYZ, intent)

@@ -10,7 +10,7 @@ import colour
 import numpy as np
 import pytest
 
-from profiles import lcms
+from profiles import lcms, lcms_binding
 from profiles.errors import FileFormatError
 
 pytestmark = pytest.mark.lcms
@@ -178,7 +178,7 @@ def test_missing_library(monkeypatch):
 
     monkeypatch.setattr(ctypes.util, "find_library", lambda name: None)
     monkeypatch.setattr(ctypes, "CDLL", no_library)
-    lcms._library.cache_clear()
+    lcms_binding.load_library.cache_clear()
     try:
         with pytest.raises(lcms.LittleCMSNotFoundError) as caught:
             lcms.transform_RGB_to_Lab(SRGB, [0.5, 0.5, 0.5])
@@ -186,7 +186,7 @@ def test_missing_library(monkeypatch):
         assert isinstance(caught.value, RuntimeError)
     finally:
         monkeypatch.undo()
-        lcms._library.cache_clear()
+        lcms_binding.load_library.cache_clear()
     assert lcms.lcms_version() >= 2000
 
 
