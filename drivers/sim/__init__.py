@@ -14,14 +14,14 @@ from drivers.sim.presets import DISPLAY_PRESETS, TONE_CURVES, DisplayPreset
 
 if TYPE_CHECKING:
     from drivers.sim.colorimeter import SimulatedColorimeter
-    from drivers.sim.display import (
+    from drivers.sim.display import SimulatedDisplay
+    from drivers.sim.generator import SimulatedPatternGenerator
+    from drivers.sim.patch import (
         CodeValueClippedWarning,
         ShownPatch,
-        SimulatedDisplay,
         as_code_values,
         quantise_code_values,
     )
-    from drivers.sim.generator import SimulatedPatternGenerator
 
 __all__ = [
     "DISPLAY_PRESETS",
@@ -39,13 +39,13 @@ __all__ = [
 
 #: Names imported on first use: the presets (:data:`DISPLAY_PRESETS`) import no numpy.
 _LAZY = {
-    "CodeValueClippedWarning": "drivers.sim.display:CodeValueClippedWarning",
-    "ShownPatch": "drivers.sim.display:ShownPatch",
+    "CodeValueClippedWarning": "drivers.sim.patch:CodeValueClippedWarning",
+    "ShownPatch": "drivers.sim.patch:ShownPatch",
     "SimulatedColorimeter": "drivers.sim.colorimeter:SimulatedColorimeter",
     "SimulatedDisplay": "drivers.sim.display:SimulatedDisplay",
     "SimulatedPatternGenerator": "drivers.sim.generator:SimulatedPatternGenerator",
-    "as_code_values": "drivers.sim.display:as_code_values",
-    "quantise_code_values": "drivers.sim.display:quantise_code_values",
+    "as_code_values": "drivers.sim.patch:as_code_values",
+    "quantise_code_values": "drivers.sim.patch:quantise_code_values",
 }
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import bisect
 import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -14,6 +13,15 @@ from numpy.typing import ArrayLike
 
 from drivers.base import Clock
 from drivers.clock import SimulatedClock
+from drivers.sim.patch import (
+    CodeValueClippedWarning,
+    ShownPatch,
+    as_code_values,
+    as_triple,
+    check_bit_depth,
+    check_window_percent,
+    quantise_code_values,
+)
 from drivers.sim.presets import DISPLAY_PRESETS, DisplayPreset
 
 __all__ = [
@@ -24,109 +32,7 @@ __all__ = [
     "quantise_code_values",
 ]
 
-_CLIP_TOLERANCE = 1e-9
-_MAX_BIT_DEPTH = 16
 _MAX_HISTORY = 4096  # remembered panel changes
-
-
-class CodeValueClippedWarning(UserWarning):
-    """Normalised code values outside [0, 1] were clipped to the displayable range."""
-
-
-@dataclass(frozen=True)
-class ShownPatch:
-    """What a pattern generator last asked the display to show.
-
-    Attributes
-    ----------
-    RGB
-        Normalised code values of the patch in [0, 1], after the generator's quantisation.
-    bit_depth
-        Bit depth the generator sent the codes with.
-    window_percent
-        Patch area, percent of the screen (100 = full field).
-    background
-        Normalised code values of the area around the patch, in [0, 1].
-    """
-
-    RGB: tuple[float, float, float]
-    bit_depth: int = 8
-    window_percent: float = 100.0
-    background: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-
-def as_code_values(RGB: ArrayLike, name: str = "RGB") -> np.ndarray:
-    """Return normalised code values as a float array ``(..., 3)`` clipped to [0, 1].
-
-    Parameters
-    ----------
-    RGB
-        Normalised code values ``(..., 3)``; nominally in [0, 1].
-    name
-        Name used in error messages.
-
-    Returns
-    -------
-    numpy.ndarray
-        Float64 array, same shape, in [0, 1].
-
-    Raises
-    ------
-    ValueError
-        If the last axis is not 3 long or any value is NaN or infinite.
-
-    Warns
-    -----
-    CodeValueClippedWarning
-        If any value lies outside [0, 1] by more than 1e-9 (it is clipped).
-    """
-    values = np.asarray(RGB, dtype=np.float64)
-    if values.ndim == 0 or values.shape[-1] != 3:
-        raise ValueError(f"{name} must have shape (..., 3), got shape {values.shape}")
-    if not np.all(np.isfinite(values)):
-        raise ValueError(f"{name} must be finite, got {values!r}")
-    clipped = np.clip(values, 0.0, 1.0)
-    if np.any(np.abs(clipped - values) > _CLIP_TOLERANCE):
-        warnings.warn(
-            f"{name} outside [0, 1] clipped (min {values.min():g}, max {values.max():g})",
-            CodeValueClippedWarning,
-            stacklevel=3,
-        )
-    return clipped
-
-
-def quantise_code_values(RGB: ArrayLike, bit_depth: int) -> np.ndarray:
-    """Round normalised code values to the nearest code of ``bit_depth`` bits.
-
-    Parameters
-    ----------
-    RGB
-        Normalised code values in [0, 1], any shape.
-    bit_depth
-        Bits per channel; codes are ``round(RGB * (2**bit_depth - 1))``.
-
-    Returns
-    -------
-    numpy.ndarray
-        The quantised normalised code values, in [0, 1].
-    """
-    _check_bit_depth(bit_depth)
-    code_max = float(2**bit_depth - 1)
-    return np.round(np.asarray(RGB, dtype=np.float64) * code_max) / code_max
-
-
-def _check_bit_depth(bit_depth: int) -> None:
-    if isinstance(bit_depth, bool) or not isinstance(bit_depth, int | np.integer):
-        raise ValueError(f"bit_depth must be an int, got {bit_depth!r}")
-    if not 1 <= bit_depth <= _MAX_BIT_DEPTH:
-        raise ValueError(f"bit_depth must be in [1, {_MAX_BIT_DEPTH}], got {bit_depth}")
-
-
-def _check_window_percent(window_percent: float) -> float:
-    window_percent = float(window_percent)
-    if not (math.isfinite(window_percent) and 0.0 < window_percent <= 100.0):
-        raise ValueError(f"window_percent must be in (0, 100], got {window_percent}")
-    return window_percent
 
 
 def _resolve_preset(preset: str | DisplayPreset) -> DisplayPreset:
@@ -232,7 +138,7 @@ class SimulatedDisplay:
     ) -> None:
         self.preset = _resolve_preset(preset)
         self.name = self.preset.name
-        _check_bit_depth(bit_depth)
+        check_bit_depth(bit_depth)
         self.bit_depth = int(bit_depth)
         self.clock: Clock = clock if clock is not None else SimulatedClock()
         if not (math.isfinite(pipeline_delay_s) and pipeline_delay_s >= 0.0):
@@ -259,7 +165,7 @@ class SimulatedDisplay:
             root_black = p.bt1886_black_cd_m2 ** (1.0 / self._gamma)
             self._bt1886_b = root_black / (root_white - root_black)
 
-        shown = ShownPatch(RGB=_as_triple(as_code_values(initial_RGB, "initial_RGB")))
+        shown = ShownPatch(RGB=as_triple(as_code_values(initial_RGB, "initial_RGB")))
         self._shown = shown
         steady = self._steady_XYZ_cd_m2(shown)
         start_s = self.clock.monotonic()
@@ -352,7 +258,7 @@ class SimulatedDisplay:
         >>> round(float(display.XYZ_cd_m2([1.0, 1.0, 1.0], window_percent=10.0)[1]), 1)
         250.0
         """
-        area_fraction = _check_window_percent(window_percent) / 100.0
+        area_fraction = check_window_percent(window_percent) / 100.0
         V = quantise_code_values(as_code_values(RGB), self.bit_depth)
         V_background = quantise_code_values(
             as_code_values(background, "background"), self.bit_depth
@@ -402,17 +308,17 @@ class SimulatedDisplay:
         ValueError
             For non-finite or misshapen values, a bad bit depth or window.
         """
-        _check_bit_depth(bit_depth)
-        window_percent = _check_window_percent(window_percent)
+        check_bit_depth(bit_depth)
+        window_percent = check_window_percent(window_percent)
         sent = quantise_code_values(as_code_values(RGB), bit_depth)
         sent_background = quantise_code_values(as_code_values(background, "background"), bit_depth)
         if sent.shape != (3,) or sent_background.shape != (3,):
             raise ValueError("show() takes one patch: RGB and background of shape (3,)")
         shown = ShownPatch(
-            RGB=_as_triple(sent),
+            RGB=as_triple(sent),
             bit_depth=int(bit_depth),
             window_percent=window_percent,
-            background=_as_triple(sent_background),
+            background=as_triple(sent_background),
         )
         self.show_patch(shown)
 
@@ -538,10 +444,3 @@ class SimulatedDisplay:
             raise ValueError(f"tolerance_fraction must be in (0, 1), got {tolerance_fraction}")
         tau = max(self.rise_time_constant_s, self.fall_time_constant_s)
         return self.pipeline_delay_s + tau * math.log(1.0 / tolerance_fraction)
-
-
-def _as_triple(values: np.ndarray) -> tuple[float, float, float]:
-    flat = np.asarray(values, dtype=np.float64).reshape(-1)
-    if flat.shape != (3,):
-        raise ValueError(f"expected 3 values, got shape {np.shape(values)}")
-    return (float(flat[0]), float(flat[1]), float(flat[2]))

@@ -5,7 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from drivers.base import Closing, DriverError
-from drivers.sim.display import ShownPatch, SimulatedDisplay
+from drivers.sim.display import SimulatedDisplay
+from drivers.sim.patch import ShownPatch
 
 __all__ = ["SimulatedPatternGenerator"]
 
