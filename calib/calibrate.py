@@ -10,8 +10,10 @@ This module only orchestrates: each step lives in the module named.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -53,8 +55,43 @@ def measure(
     against a served simulator); given devices are driven with ``--settle`` (or the
     journal's timing), without a latency measurement.
     """
+    with contextlib.ExitStack() as cleanup:  # until measuring takes over the closing
+        journal = _locked_for_resume(specs)
+        if journal is not None:
+            cleanup.callback(journal.close)
+        start = _starting_point(specs)
+        timing = start.timing
+        if devices is None:
+            devices, timing = open_devices(start.specs.devices, ask=ask, timing=timing)
+        cleanup.callback(devices.close)
+        if timing is None:
+            timing = Timing(settle_time_s=specs.devices.settle_time_s or DEFAULT_SETTLE_S)
+        if journal is None:
+            journal = _new_journal(start, devices, timing)
+        cleanup.pop_all()
+    specs = start.specs
+    if start.adaptive is not None:
+        return _measure_adaptive(
+            specs, devices, timing, start.adaptive, start.plan.spec, journal, start.done
+        )
+    return _measure_plan(specs, devices, timing, start.plan, journal, start.done, progress)
+
+
+@dataclass(frozen=True)
+class _Start:
+    """Where a run starts: its specs (a resume's from the journal), plan and readings."""
+
+    specs: RunSpecs
+    plan: Plan
+    adaptive: AdaptiveSpec | None
+    timing: Timing | None
+    done: dict[str, MeasuredPatch]
+
+
+def _starting_point(specs: RunSpecs) -> _Start:
+    """Return the plan to measure: a new one, or the journal's with its readings."""
     done: dict[str, MeasuredPatch] = {}
-    timing: Timing | None = None
+    timing = None
     adaptive = specs.plan.adaptive_spec() if specs.plan.adaptive else None
     plan_spec: PlanSpec = specs.plan.plan_spec()
     if specs.journal.resume is not None:
@@ -67,26 +104,28 @@ def measure(
         check_journal_matches(plan, done, specs.journal.path)
     else:
         adaptive.check()  # before anything opens or is written
-    if devices is None:
-        devices, timing = open_devices(specs.devices, ask=ask, timing=timing)
-    elif timing is None:
-        timing = Timing(settle_time_s=specs.devices.settle_time_s or DEFAULT_SETTLE_S)
+    return _Start(specs, plan, adaptive, timing, done)
+
+
+def _new_journal(start: _Start, devices: Devices, timing: Timing) -> Ti3Journal:
     keywords = {
-        "TRISTIM_PLAN": plan_spec.to_json(),
-        "TRISTIM_SETUP": setup_json(specs.devices, timing),
+        "TRISTIM_PLAN": start.plan.spec.to_json(),
+        "TRISTIM_SETUP": setup_json(start.specs.devices, timing),
     }
-    if adaptive is not None:
-        keywords["TRISTIM_ADAPTIVE"] = adaptive.to_json()
-    try:
-        journal = create_journal(
-            specs.journal, instrument=devices.meter.identity, keywords=keywords
-        )
-    except BaseException:
-        devices.close()
-        raise
-    if adaptive is not None:
-        return _measure_adaptive(specs, devices, timing, adaptive, plan_spec, journal, done)
-    return _measure_plan(specs, devices, timing, plan, journal, done, progress)
+    if start.adaptive is not None:
+        keywords["TRISTIM_ADAPTIVE"] = start.adaptive.to_json()
+    meter = devices.meter.identity
+    return create_journal(start.specs.journal, instrument=meter, keywords=keywords)
+
+
+def _locked_for_resume(specs: RunSpecs) -> Ti3Journal | None:
+    """Open (and lock) the journal to resume before anything reads it or opens a device, so
+    that a second run on the same journal stops at once with "in use by PID …"."""
+    if specs.journal.resume is None:
+        return None
+    from profiles.argyll import Ti3Journal
+
+    return Ti3Journal.open_existing(specs.journal.resume)
 
 
 def _runner(
