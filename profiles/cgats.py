@@ -363,6 +363,29 @@ class _Parser:
         return tables
 
     def parse_table(self, number: int) -> CGATSTable:
+        table = self.parse_identifier(number)
+        name = f"table {number} ({table.file_type})"
+        declared: dict[str, int] = {}
+        fields = self.parse_header(table, name, declared)
+        if "NUMBER_OF_FIELDS" in declared and declared["NUMBER_OF_FIELDS"] != len(fields):
+            raise self.error(
+                f"NUMBER_OF_FIELDS is {declared['NUMBER_OF_FIELDS']} but BEGIN_DATA_FORMAT lists "
+                f"{len(fields)} fields",
+                table.lines["NUMBER_OF_FIELDS"],
+            )
+        table.fields = fields
+        table.lines["BEGIN_DATA"] = self.i + 1
+        self.i += 1
+        self.parse_data(table, name)
+        self.check_sets(table, name, declared.get("NUMBER_OF_SETS"))
+        for column, field_name in enumerate(table.fields):
+            if _is_numeric_field(field_name):
+                for r, row in enumerate(table.rows):
+                    table._number(row[column], field_name, r)
+        return table
+
+    def parse_identifier(self, number: int) -> CGATSTable:
+        """Read the file-type identifier line that starts table ``number``."""
         try:
             tokens: list[str] = _tokenize(self.lines[self.i])
         except _LineFault:
@@ -376,11 +399,15 @@ class _Parser:
             )
         table = CGATSTable(tokens[0], source=self.source)
         table.lines[""] = self.i + 1
-        name = f"table {number} ({table.file_type})"
-        declared_fields: int | None = None
-        declared_sets: int | None = None
-        fields: list[str] | None = None
         self.i += 1
+        return table
+
+    def parse_header(self, table: CGATSTable, name: str, declared: dict[str, int]) -> list[str]:
+        """Read the keyword lines and the field names up to ``BEGIN_DATA``; return the fields.
+
+        ``NUMBER_OF_FIELDS`` and ``NUMBER_OF_SETS`` go into ``declared``.
+        """
+        fields: list[str] | None = None
         while True:
             if self.i >= len(self.lines):
                 missing = "BEGIN_DATA_FORMAT" if fields is None else "BEGIN_DATA"
@@ -399,7 +426,7 @@ class _Parser:
                     raise self.error(f"BEGIN_DATA without BEGIN_DATA_FORMAT in {name}")
                 if len(tokens) > 1:
                     raise self.error(f"unexpected text after BEGIN_DATA: {tokens[1]!r}")
-                break
+                return fields
             if head == "BEGIN_DATA_FORMAT":
                 if fields is not None:
                     raise self.error(f"second BEGIN_DATA_FORMAT in {name}")
@@ -410,55 +437,39 @@ class _Parser:
                 continue
             if head in ("END_DATA", "END_DATA_FORMAT"):
                 raise self.error(f"{head} without a matching BEGIN in {name}")
-            if head in ("NUMBER_OF_FIELDS", "NUMBER_OF_SETS"):
-                if len(tokens) != 2 or not _INTEGER.match(tokens[1]):
-                    value = " ".join(tokens[1:])
-                    raise self.error(f"{head} must be a non-negative integer, found {value!r}")
-                if head in table.lines:
-                    raise self.error(f"second {head} in {name}")
-                table.lines[head] = self.i + 1
-                if head == "NUMBER_OF_FIELDS":
-                    declared_fields = int(tokens[1])
-                else:
-                    declared_sets = int(tokens[1])
-                self.i += 1
-                continue
-            if head == "KEYWORD":
-                if len(tokens) != 2 or not _KEYWORD_NAME.match(tokens[1]):
-                    raise self.error('KEYWORD must declare one name, as in KEYWORD "NAME"')
-                self.i += 1
-                continue
             if len(tokens) == 1 and head.startswith("BEGIN_") and _KEYWORD_NAME.match(head):
                 self.parse_block(table, head[len("BEGIN_") :])
                 continue
-            if _NUMBER.match(head) or not _KEYWORD_NAME.match(head):
-                raise self.error(f"expected a keyword line in the header of {name}, found {head!r}")
-            if len(tokens) == 1:
-                raise self.error(f"keyword {head} has no value")
-            if len(tokens) > 2:
-                raise self.error(
-                    f"keyword {head} has {len(tokens) - 1} values; a value with spaces "
-                    "must be quoted"
-                )
-            self.add_keyword(table, head, str(tokens[1]))
+            self.parse_header_line(table, name, tokens, declared)
             self.i += 1
-        assert fields is not None
-        if declared_fields is not None and declared_fields != len(fields):
+
+    def parse_header_line(
+        self, table: CGATSTable, name: str, tokens: list[str], declared: dict[str, int]
+    ) -> None:
+        """Read a count, a ``KEYWORD`` declaration or a keyword line."""
+        head = tokens[0]
+        if head in ("NUMBER_OF_FIELDS", "NUMBER_OF_SETS"):
+            if len(tokens) != 2 or not _INTEGER.match(tokens[1]):
+                value = " ".join(tokens[1:])
+                raise self.error(f"{head} must be a non-negative integer, found {value!r}")
+            if head in table.lines:
+                raise self.error(f"second {head} in {name}")
+            table.lines[head] = self.i + 1
+            declared[head] = int(tokens[1])
+            return
+        if head == "KEYWORD":
+            if len(tokens) != 2 or not _KEYWORD_NAME.match(tokens[1]):
+                raise self.error('KEYWORD must declare one name, as in KEYWORD "NAME"')
+            return
+        if _NUMBER.match(head) or not _KEYWORD_NAME.match(head):
+            raise self.error(f"expected a keyword line in the header of {name}, found {head!r}")
+        if len(tokens) == 1:
+            raise self.error(f"keyword {head} has no value")
+        if len(tokens) > 2:
             raise self.error(
-                f"NUMBER_OF_FIELDS is {declared_fields} but BEGIN_DATA_FORMAT lists "
-                f"{len(fields)} fields",
-                table.lines["NUMBER_OF_FIELDS"],
+                f"keyword {head} has {len(tokens) - 1} values; a value with spaces must be quoted"
             )
-        table.fields = fields
-        table.lines["BEGIN_DATA"] = self.i + 1
-        self.i += 1
-        self.parse_data(table, name)
-        self.check_sets(table, name, declared_sets)
-        for column, field_name in enumerate(table.fields):
-            if _is_numeric_field(field_name):
-                for r, row in enumerate(table.rows):
-                    table._number(row[column], field_name, r)
-        return table
+        self.add_keyword(table, head, str(tokens[1]))
 
     def add_keyword(self, table: CGATSTable, name: str, value: str) -> None:
         if name in table.keywords and table.keywords[name] != value:
