@@ -276,8 +276,9 @@ class FixedSource:
     def measure(self) -> Reading:
         """Return a reading of the set values."""
         self.count += 1
+        X, Y, Z = self.XYZ_cd_m2
         return Reading(
-            XYZ_cd_m2=tuple(float(v) for v in self.XYZ_cd_m2),  # type: ignore[arg-type]
+            XYZ_cd_m2=(float(X), float(Y), float(Z)),
             timestamp_s=float(self.count),
             integration_time_s=self.integration_time_s,
             instrument="fixed source",

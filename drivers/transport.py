@@ -76,6 +76,7 @@ class SerialPortLike(Protocol):
     """The part of :class:`serial.SerialBase` a :class:`Transport` uses."""
 
     timeout: float | None
+    baudrate: int
 
     @property
     def port(self) -> str | None: ...
@@ -256,7 +257,7 @@ class Transport(Closing):
     def set_baudrate(self, baudrate: int) -> None:
         """Set the baud rate of the open port (used when probing)."""
         try:
-            self._port.baudrate = baudrate  # type: ignore[attr-defined]
+            self._port.baudrate = baudrate
         except (serial.SerialException, ValueError, OSError) as exc:
             raise PortError(f"cannot set {self.name} to {baudrate} baud: {_reason(exc)}") from exc
         log.debug("%s %s: %d baud", self.device, self.name, baudrate)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import re
 
-from drivers.base import InstrumentError
 from drivers.colorimeters.errors import (
     CalibrationDataError,
     CommandRejected,
@@ -189,7 +188,7 @@ def decode_chromaticity(lines: bytes) -> tuple[float, float]:
     return values[0], values[1]
 
 
-def error_for(code: int, device: str = "specbos", command: str = "*init") -> InstrumentError:
+def error_for(code: int, device: str = "specbos", command: str = "*init") -> MeterError:
     """Return the exception for a specbos error code, with a message a user can act on."""
     said = f"{device} error {code} ({ERROR_TEXTS.get(code, 'unknown error')}) on {command!r}"
     if code == 120:

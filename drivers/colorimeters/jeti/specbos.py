@@ -199,7 +199,7 @@ class Specbos(SerialColorimeter):
 
     def _instrument_error(self, command: str) -> MeterError:
         code = self.error_code()
-        return codec.error_for(code, self._transport.device, command)  # type: ignore[return-value]
+        return codec.error_for(code, self._transport.device, command)
 
     # -- session ----------------------------------------------------------------------------
 
