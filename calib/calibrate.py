@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from calib.devices import Devices, open_devices
 from calib.journal import (
@@ -160,6 +161,7 @@ def _measure_plan(
     progress: Progress | None,
 ) -> Measurements:
     from calib.estimate import plan_estimate
+    from calib.model.checks import worst_mixing_error
     from calib.timing.order import measuring_order
 
     def record(patch: MeasuredPatch) -> None:
@@ -192,9 +194,9 @@ def _measure_plan(
             if len(grown) == len(plan):
                 break
             log.info(
-                "the channels do not add (%.1f %% at white): measuring %d more patches for "
-                "the LUT model (give --patches N to keep the plan as it is)",
-                100 * (_additivity(plan, by_id) or 0.0),
+                "the channels do not add (%.1f %% at white or a secondary): measuring %d "
+                "more patches for the LUT model (give --patches N to keep the plan as it is)",
+                100 * (worst_mixing_error(*_readings_of(plan, by_id)) or 0.0),
                 len(grown) - len(plan),
             )
             plan = grown
@@ -210,24 +212,22 @@ def _measure_plan(
     )
 
 
-def _additivity(plan: Plan, by_id: dict[str, MeasuredPatch]) -> float | None:
-    from calib.model.checks import additivity_error
-
+def _readings_of(
+    plan: Plan, by_id: dict[str, MeasuredPatch]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     ids = [i for i in plan.sample_ids if i in by_id]
-    if not ids:
-        return None
-    RGB = np.array([by_id[i].RGB for i in ids])
-    XYZ = np.array([by_id[i].reading.XYZ_cd_m2 for i in ids])
-    return additivity_error(RGB, XYZ)
+    RGB = np.array([by_id[i].RGB for i in ids]).reshape(-1, 3)
+    XYZ = np.array([by_id[i].reading.XYZ_cd_m2 for i in ids]).reshape(-1, 3)
+    return RGB, XYZ
 
 
 def _grown(plan: Plan, by_id: dict[str, MeasuredPatch]) -> Plan:
     """The plan, grown for the LUT model once the readings show the channels do not add."""
-    from calib.model.checks import ADDITIVITY_TOLERANCE
+    from calib.model.checks import is_additive
 
     if not plan.spec.grow_for_lut:
         return plan
-    return grow_plan_for_lut(plan, _additivity(plan, by_id), ADDITIVITY_TOLERANCE)
+    return grow_plan_for_lut(plan, is_additive(*_readings_of(plan, by_id)))
 
 
 def _measure_adaptive(

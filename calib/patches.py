@@ -181,11 +181,12 @@ def make_plan(spec: PlanSpec | None = None) -> Plan:
 LUT_PLAN_FIT_PATCHES = 128
 
 
-def grow_plan_for_lut(plan: Plan, additivity_error: float | None, tolerance: float) -> Plan:
+def grow_plan_for_lut(plan: Plan, additive: bool) -> Plan:
     """Return the plan with more space-filling patches when the display is not additive.
 
     With ``plan.spec.grow_for_lut`` (a fixed plan whose size the user did not choose) and
-    an additivity error over ``tolerance``, the fitting set grows to
+    readings that show the channels do not add (``additive`` False, as
+    :func:`calib.model.checks.is_additive` decides), the fitting set grows to
     :data:`LUT_PLAN_FIT_PATCHES`, continuing the same Sobol sequence, appended after the
     verification set (so the patches already planned keep their sample ids). Otherwise
     the plan is returned as is.
@@ -195,8 +196,7 @@ def grow_plan_for_lut(plan: Plan, additivity_error: float | None, tolerance: flo
     if (
         not spec.grow_for_lut
         or spec.chart is not None
-        or additivity_error is None
-        or additivity_error <= tolerance
+        or additive
         or fitting >= LUT_PLAN_FIT_PATCHES
         or len(plan) > len(make_plan(spec))  # grown already
     ):

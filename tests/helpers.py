@@ -2,11 +2,42 @@
 
 from __future__ import annotations
 
+import os
 import shutil
+import subprocess
+import sys
 
 import pytest
 
+#: Shared tolerances: one place says how close "equal" is for each kind of comparison.
+#: Computed values that should agree up to float rounding.
+TOLERANCE_FLOAT = 1e-12
+#: Smooth curves and interpolation weights compared with their closed forms.
 TOLERANCE_ABSOLUTE_TESTS = 1e-7
+#: Half a step of an ICC s15Fixed16Number: what encoding a matrix or XYZ may change.
+TOLERANCE_S15F16 = 0.5 / 65536
+
+#: How long one ``calib`` command may take in a test before it counts as hung, s.
+CALIB_TIMEOUT_S = 300.0
+
+
+def run_calib(
+    *args: str,
+    cwd: str | os.PathLike[str] | None = None,
+    timeout_s: float = CALIB_TIMEOUT_S,
+    env: dict[str, str] | None = None,
+) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m calib ARGS`` as a user would (no terminal, no stdin); capture text."""
+    return subprocess.run(
+        [sys.executable, "-m", "calib", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout_s,
+        cwd=cwd,
+        env=env,
+        stdin=subprocess.DEVNULL,
+        check=False,
+    )
 
 
 def require_tool(name: str) -> str:

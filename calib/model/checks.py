@@ -21,7 +21,6 @@ __all__ = [
     "NegativeReadingWarning",
     "NonAdditiveWarning",
     "NonMonotoneWarning",
-    "additivity_error",
     "check_readings",
     "is_additive",
     "mixing_errors",
@@ -124,17 +123,6 @@ def is_additive(RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, unknown: bool = True) -
     """
     error = worst_mixing_error(RGB, XYZ_cd_m2)
     return unknown if error is None else error <= ADDITIVITY_TOLERANCE
-
-
-def additivity_error(RGB: ArrayLike, XYZ_cd_m2: ArrayLike) -> float | None:
-    """Return |white − black − Σ(primary − black)| / |white − black| in XYZ, or None.
-
-    None when white, black or a full primary was not measured. White only: kept for the
-    fixed plan's growth until it decides on :func:`worst_mixing_error` like every other
-    caller (on the built-in displays the fixed plan measures no secondary, so the two
-    agree); then to be removed.
-    """
-    return mixing_errors(RGB, XYZ_cd_m2).get((1, 1, 1))
 
 
 #: The mixes by name, for messages: white, then the secondaries.

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import warnings
 from pathlib import Path
 
@@ -30,6 +28,7 @@ from calib.verify import model_delta_E
 from drivers.sim import SimulatedDisplay, make_simulation
 from drivers.sim.unplug import GlitchAt
 from profiles.argyll import read_ti3
+from tests.helpers import run_calib
 
 TRUTH_RGB = np.random.default_rng(123).random((600, 3))
 
@@ -180,39 +179,30 @@ def test_an_interrupted_adaptive_run_resumes_from_its_journal(tmp_path: Path) ->
     assert read_ti3(journal).complete
 
 
-def run_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "calib", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        stdin=subprocess.DEVNULL,
-        timeout=300,
-    )
-
-
 def test_cli_calibrate_adaptively_reports_how_it_went(tmp_path: Path) -> None:
-    result = run_cli("calibrate", "--accuracy", "0.4", "--json", "-o", "d.icc", cwd=tmp_path)
+    result = run_calib("calibrate", "--accuracy", "0.4", "--json", "-o", "d.icc", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["adaptive"]["stopped_because"].startswith("target reached")
     assert report["patches"]["fit"] < 40 and report["patches"]["verify"] == 16
     assert report["heldout_dE2000"]["method"] == "verification patches, not fitted"
     assert "cross-validates at" in result.stderr
-    text = run_cli("calibrate", "--accuracy", "0.4", "-o", "t.icc", cwd=tmp_path)
+    text = run_calib("calibrate", "--accuracy", "0.4", "-o", "t.icc", cwd=tmp_path)
     assert "Adaptive       " in text.stdout and "Measured       " in text.stdout
 
 
 def test_dry_run_prints_the_plan_and_its_time_and_measures_nothing(tmp_path: Path) -> None:
-    fixed = run_cli("calibrate", "--dry-run", cwd=tmp_path)
+    fixed = run_calib("calibrate", "--dry-run", cwd=tmp_path)
     assert fixed.returncode == 0, fixed.stderr
     assert "Plan           95 patches: 63 to fit" in fixed.stdout
     assert "Estimate       " in fixed.stdout and "simulated display 'ips'" in fixed.stdout
-    adaptive = run_cli("measure", "--dry-run", "--accuracy", "0.4", cwd=tmp_path)
+    adaptive = run_calib("measure", "--dry-run", "--accuracy", "0.4", cwd=tmp_path)
     assert adaptive.returncode == 0, adaptive.stderr
     assert "adaptive: a start set of 22 patches" in adaptive.stdout
     assert adaptive.stderr == ""  # the trial run's progress is not shown
-    real = run_cli("calibrate", "--dry-run", "--meter", "k10", "--port", "/dev/null", cwd=tmp_path)
+    real = run_calib(
+        "calibrate", "--dry-run", "--meter", "k10", "--port", "/dev/null", cwd=tmp_path
+    )
     assert real.returncode == 0, real.stderr
     assert "assuming 0.3 s settle and 0.5 s per reading for k10" in real.stdout
     assert list(tmp_path.iterdir()) == []
@@ -221,7 +211,7 @@ def test_dry_run_prints_the_plan_and_its_time_and_measures_nothing(tmp_path: Pat
 def test_a_budget_below_the_start_set_is_refused_before_anything_is_written(
     tmp_path: Path,
 ) -> None:
-    result = run_cli("calibrate", "--accuracy", "0.5", "--patches", "10", cwd=tmp_path)
+    result = run_calib("calibrate", "--accuracy", "0.5", "--patches", "10", cwd=tmp_path)
     assert result.returncode == 1
     assert result.stderr.strip() == (
         "calib: error: --patches 10 is below the 22 patches of the start set"
@@ -234,17 +224,17 @@ def test_measure_refuses_adaptive_options_with_a_chart(tmp_path: Path) -> None:
     from profiles.argyll import write_ti1
 
     write_ti1(chart, np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]]))
-    result = run_cli("measure", str(chart), "--accuracy", "0.5", cwd=tmp_path)
+    result = run_calib("measure", str(chart), "--accuracy", "0.5", cwd=tmp_path)
     assert result.returncode == 2
     assert "not with a CHART" in result.stderr and "Traceback" not in result.stderr
 
 
 def test_an_interrupted_measure_says_to_resume_with_measure(tmp_path: Path) -> None:
-    result = run_cli(
+    result = run_calib(
         "measure", "--accuracy", "0.5", "-o", "m.ti3", "--sim-stop-after", "5", cwd=tmp_path
     )
     assert result.returncode == 1
     assert "Resume with: calib measure --resume m.journal.ti3 -o m.ti3" in result.stderr
-    resumed = run_cli("measure", "--resume", "m.journal.ti3", "-o", "m.ti3", cwd=tmp_path)
+    resumed = run_calib("measure", "--resume", "m.journal.ti3", "-o", "m.ti3", cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     assert "Adaptive       22 patches fitted" in resumed.stdout

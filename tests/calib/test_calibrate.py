@@ -13,17 +13,7 @@ from calib.calibrate import run_calibration
 from calib.specs import run_specs
 from drivers.sim import SimulatedDisplay
 from profiles.argyll import read_ti3
-
-
-def run_calib(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "calib", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=cwd,
-        stdin=subprocess.DEVNULL,
-    )
+from tests.helpers import run_calib
 
 
 def test_calibrate_json_writes_profile_measurements_and_report(tmp_path):

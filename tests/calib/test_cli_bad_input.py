@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
+
+from tests.helpers import run_calib
 
 GOOD_TI3 = """CTI3
 
@@ -36,17 +35,6 @@ MISSING_XYZ_Z = (
     .replace(" 0.1 0.1 0.1", " 0.1 0.1")
     .replace(" 23.0\n", "\n")
 )
-
-
-def run_calib(*args, cwd):
-    return subprocess.run(
-        [sys.executable, "-m", "calib", *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=cwd,
-        stdin=subprocess.DEVNULL,
-    )
 
 
 def assert_one_line_error(result, *needles):

@@ -7,16 +7,7 @@ import sys
 
 import pytest
 
-
-def run_calib(*args: str, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "calib", *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=cwd,
-        stdin=subprocess.DEVNULL,
-    )
+from tests.helpers import run_calib
 
 
 def test_help_lists_every_command_without_importing_numerics():

@@ -17,6 +17,7 @@ import pytest
 from drivers.colorimeters.jeti.specbos import Specbos
 from drivers.registry import open_colorimeter
 from drivers.transport import PortDisconnected
+from tests.helpers import run_calib
 
 ROOT = Path(__file__).resolve().parents[2]
 START_S = 30.0  # generous: the simulation imports colour
@@ -81,25 +82,14 @@ def test_serve_with_a_patch_and_a_fault() -> None:
         assert "disconnected" in process.stderr.read()  # type: ignore[union-attr]
 
 
-def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "calib", *args],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=60,
-        stdin=subprocess.DEVNULL,
-    )
-
-
 def test_bad_fault_spec_is_a_usage_error() -> None:
-    result = run("sim", "serve", "--meter", "k10", "--fault", "explode")
+    result = run_calib("sim", "serve", "--meter", "k10", "--fault", "explode")
     assert result.returncode == 2
     assert "unknown fault 'explode'" in result.stderr
 
 
 def test_unknown_display_is_a_one_line_error() -> None:
-    result = run("sim", "serve", "--meter", "cr", "--display", "crt")
+    result = run_calib("sim", "serve", "--meter", "cr", "--display", "crt")
     assert result.returncode == 1
     assert result.stderr.strip().splitlines() == [
         "calib: error: unknown display preset 'crt': choose one of "
@@ -109,7 +99,7 @@ def test_unknown_display_is_a_one_line_error() -> None:
 
 
 def test_help_lists_the_fault_options() -> None:
-    result = run("sim", "serve", "--help")
+    result = run_calib("sim", "serve", "--help")
     assert result.returncode == 0
     for word in ("--meter", "--display", "--seed", "--speed", "--fault", "disconnect"):
         assert word in result.stdout

@@ -12,6 +12,7 @@ import pytest
 from calib import gamut
 from calib.errors import CalibError
 from profiles.errors import FileFormatError
+from tests.helpers import TOLERANCE_FLOAT
 
 pytestmark = pytest.mark.lcms
 
@@ -99,7 +100,7 @@ def test_exact_method_converges():
         vertices = gamut.reference_gamut_XYZ(name)
         loose = gamut.volume_Lab_polytope(vertices, rtol=1e-6)
         default, error = gamut.volume_Lab_polytope(vertices, return_error=True)
-        tight = gamut.volume_Lab_polytope(vertices, rtol=1e-12)
+        tight = gamut.volume_Lab_polytope(vertices, rtol=TOLERANCE_FLOAT)
         assert abs(default - tight) < 1e-8 * tight
         assert abs(loose - tight) < 1e-5 * tight
         assert error < 1e-8 * tight
@@ -143,7 +144,7 @@ def test_reference_gamuts_match_argyll_profiles(name, profile):
     from profiles.lcms import open_profile
 
     matrix = gamut.matrix_reference_RGB_to_PCS(name)
-    np.testing.assert_allclose(matrix.sum(axis=1), D50, atol=1e-12)
+    np.testing.assert_allclose(matrix.sum(axis=1), D50, atol=TOLERANCE_FLOAT)
     with open_profile(_reference_profile(profile)) as opened:
         # Same within the s15Fixed16 quantisation of the stored colorants.
         np.testing.assert_allclose(opened.read_colorants_XYZ(), matrix, atol=5e-5)
@@ -205,13 +206,15 @@ def test_triangle_inside_triangle_is_exact():
     small = [[0.1, 0.1], [0.5, 0.1], [0.1, 0.5]]
     expected = 100 * _area(small) / _area(large)
     assert expected == pytest.approx(16.0)
-    assert gamut.triangle_coverage(small, large) == pytest.approx(expected, abs=1e-12)
-    assert gamut.triangle_coverage(small[::-1], large[::-1]) == pytest.approx(expected, abs=1e-12)
-    assert gamut.triangle_coverage(large, small) == pytest.approx(100.0, abs=1e-12)
+    assert gamut.triangle_coverage(small, large) == pytest.approx(expected, abs=TOLERANCE_FLOAT)
+    assert gamut.triangle_coverage(small[::-1], large[::-1]) == pytest.approx(
+        expected, abs=TOLERANCE_FLOAT
+    )
+    assert gamut.triangle_coverage(large, small) == pytest.approx(100.0, abs=TOLERANCE_FLOAT)
     # u'v' is a projective map of xy: containment survives, the ratio changes.
     small_uv, large_uv = colour.xy_to_Luv_uv(small), colour.xy_to_Luv_uv(large)
     assert gamut.triangle_coverage(small_uv, large_uv) == pytest.approx(
-        100 * _area(small_uv) / _area(large_uv), abs=1e-12
+        100 * _area(small_uv) / _area(large_uv), abs=TOLERANCE_FLOAT
     )
 
 
@@ -219,7 +222,7 @@ def test_partial_and_disjoint_triangles():
     unit = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
     shifted = [[0.5, 0.0], [1.5, 0.0], [0.5, 1.0]]
     # Overlap is the triangle (0.5, 0) (1, 0) (0.5, 0.5): area 1/8 of the unit's 1/2.
-    assert gamut.triangle_coverage(shifted, unit) == pytest.approx(25.0, abs=1e-12)
+    assert gamut.triangle_coverage(shifted, unit) == pytest.approx(25.0, abs=TOLERANCE_FLOAT)
     assert gamut.polygon_intersection_area(shifted, unit) == pytest.approx(0.125, abs=1e-15)
     far = [[2.0, 2.0], [3.0, 2.0], [2.0, 3.0]]
     assert gamut.triangle_coverage(far, unit) == 0.0
@@ -267,7 +270,7 @@ def test_reference_profiles_against_srgb_converged(profile):
     path = _reference_profile(profile)
     names = ("srgb", "adobe-rgb", "rec2020")
     default = gamut.gamut_report(path, names)
-    tight = gamut.gamut_report(path, names, rtol=1e-12)
+    tight = gamut.gamut_report(path, names, rtol=TOLERANCE_FLOAT)
     mesh = gamut.gamut_report(path, names, method="mesh", points_per_edge=129)
     assert default["method"] == tight["method"] == "matrix"
     for ours, fine, sampled in zip(default["references"], tight["references"], mesh["references"]):

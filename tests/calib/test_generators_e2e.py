@@ -26,6 +26,7 @@ import pytest
 
 from profiles import lcms
 from profiles.argyll import read_ti3
+from tests.helpers import run_calib
 
 ROOT = Path(__file__).resolve().parents[2]
 START_S = 30.0  # generous: the simulation imports colour
@@ -100,17 +101,6 @@ def served(*args: str) -> Iterator[tuple[subprocess.Popen[str], str, str]]:
             process.stderr.close()
 
 
-def calib(*args: str, cwd: Path, timeout_s: float = RUN_S) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "calib", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout_s,
-        stdin=subprocess.DEVNULL,
-    )
-
-
 def profile_error_against_truth(profile: Path) -> float:
     """Mean ΔE2000 of the profile against the simulated ips display, 300 random colours."""
     import colour
@@ -152,7 +142,7 @@ def test_calibrate_through_a_resolve_client(tmp_path: Path) -> None:
     port = free_port()
     with served("--generator", "resolve", "--connect", f"127.0.0.1:{port}") as (_, pty, address):
         assert address == f"127.0.0.1:{port}"
-        result = calib(
+        result = run_calib(
             "calibrate",
             "--meter",
             "k10",
@@ -174,7 +164,7 @@ def test_calibrate_through_a_resolve_client(tmp_path: Path) -> None:
 
 def test_latency_then_calibrate_through_a_pgenerator(tmp_path: Path) -> None:
     with served("--generator", "pgenerator", "--listen", "127.0.0.1:0") as (_, pty, address):
-        latency = calib(
+        latency = run_calib(
             "latency",
             "--meter",
             "k10",
@@ -192,7 +182,7 @@ def test_latency_then_calibrate_through_a_pgenerator(tmp_path: Path) -> None:
         assert 0.5 * wall_delay_s <= found["update_delay_s"] < wall_delay_s + 0.03
         assert found["settle_time_s"] >= found["update_delay_s"]
         # the same simulator serves the next run
-        result = calib(
+        result = run_calib(
             "calibrate",
             "--meter",
             "k10",
@@ -222,7 +212,7 @@ def test_a_resolve_client_that_drops_mid_run_is_awaited(tmp_path: Path) -> None:
     with served(
         "--generator", "resolve", "--connect", f"127.0.0.1:{port}", "--drop-after", "15"
     ) as (process, pty, _):
-        result = calib(
+        result = run_calib(
             "calibrate",
             "--meter",
             "k10",
@@ -254,7 +244,7 @@ def test_no_resolve_client_is_a_one_line_error(tmp_path: Path) -> None:
     port = free_port()
     # a meter to open first (its simulator's own generator is not the one awaited)
     with served("--generator", "pgenerator", "--listen", "127.0.0.1:0") as (_, pty, _address):
-        result = calib(
+        result = run_calib(
             "calibrate",
             "--meter",
             "k10",
@@ -297,7 +287,7 @@ def test_no_resolve_client_is_a_one_line_error(tmp_path: Path) -> None:
 def test_generator_choices_that_cannot_work_are_one_line_errors(
     tmp_path: Path, args: tuple[str, ...], message: str
 ) -> None:
-    result = calib("calibrate", *args, cwd=tmp_path, timeout_s=60)
+    result = run_calib("calibrate", *args, cwd=tmp_path, timeout_s=60)
     assert result.returncode == 1
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(message), result.stderr

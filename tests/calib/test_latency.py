@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -20,6 +18,7 @@ from calib.timing.latency import (
 from calib.timing.order import order_for_settling
 from drivers.base import Reading
 from drivers.sim import SimulatedPatternGenerator, make_simulation
+from tests.helpers import run_calib
 
 
 def true_settle_s(display, tolerance: float = 0.01) -> float:
@@ -166,28 +165,18 @@ def test_a_resume_keeps_the_timing_of_its_journal_and_measures_nothing() -> None
     assert timing is kept
 
 
-def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "calib", *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        stdin=subprocess.DEVNULL,
-    )
-
-
 def test_latency_command_on_the_simulator() -> None:
-    result = run("latency", "--json", "--cycles", "1")
+    result = run_calib("latency", "--json", "--cycles", "1")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["settle_time_s"] > report["update_delay_s"] >= 0
     assert len(report["transitions"]) == 2
-    text = run("latency", "--display", "woled")
+    text = run_calib("latency", "--display", "woled")
     assert text.returncode == 0 and "Settle time" in text.stdout
 
 
 def test_latency_command_refuses_manual_patches() -> None:
-    result = run("latency", "--meter", "k10", "--port", "/dev/null", "--pattern", "manual")
+    result = run_calib("latency", "--meter", "k10", "--port", "/dev/null", "--pattern", "manual")
     assert result.returncode == 1
     assert result.stderr.strip().splitlines() == [
         "calib: error: calib latency needs a pattern generator it drives (sim, window, "

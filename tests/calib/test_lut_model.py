@@ -39,7 +39,7 @@ from drivers.sim import make_simulation
 from profiles import lcms
 from profiles.argyll import write_ti3
 from profiles.icc import read_profile, write_profile
-from tests.helpers import require_tool
+from tests.helpers import TOLERANCE_FLOAT, require_tool
 
 FRESH_RGB = np.round(np.random.default_rng(99).random((2000, 3)) * 255) / 255
 
@@ -171,7 +171,7 @@ def test_the_model_is_its_profile(fitted, profiles_written, rng):
         profile = read_profile(profiles_written["woled", version])
         assert profile.validate() == []
         np.testing.assert_allclose(
-            profile.tags["A2B0"].evaluate(RGB), model.a2b.evaluate(RGB), atol=1e-12
+            profile.tags["A2B0"].evaluate(RGB), model.a2b.evaluate(RGB), atol=TOLERANCE_FLOAT
         )
         assert profile.luminance_cd_m2 == pytest.approx(model.white_XYZ_cd_m2[1], rel=1e-4)
         assert profile.profile_id_valid is (True if version == 4 else None)

@@ -24,6 +24,7 @@ from calib.model.base import XYZPredictor
 from calib.model.checks import is_additive, worst_mixing_error
 from calib.model.curves import GOGCurve, PowerCurve, ShaperCurve, shaper_knots
 from profiles.icc.profile import ICCProfile
+from tests.helpers import TOLERANCE_FLOAT
 
 SRGB_MATRIX = np.array(
     [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]
@@ -76,7 +77,7 @@ class TestCurves:
     def test_shaper_with_constant_slope_is_a_power_law(self):
         curve = ShaperCurve(shaper_knots(12), (2.2,) * 12, 0.0)
         x = np.linspace(0.001, 1, 101)
-        np.testing.assert_allclose(curve.evaluate(x), x**2.2, rtol=1e-12)
+        np.testing.assert_allclose(curve.evaluate(x), x**2.2, rtol=TOLERANCE_FLOAT)
 
     def test_n_dimensional_evaluation(self):
         curve = GOGCurve(1.05, 2.3, 0.001)

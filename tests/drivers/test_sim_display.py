@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from drivers.clock import SimulatedClock
 from drivers.sim import CodeValueClippedWarning, SimulatedDisplay
+from tests.helpers import TOLERANCE_FLOAT
 
 WHITE = (1.0, 1.0, 1.0)
 BLACK = (0.0, 0.0, 0.0)
@@ -24,7 +25,7 @@ def test_XYZ_is_vectorised(name: str, rng: np.random.Generator) -> None:
     XYZ = display.XYZ_cd_m2(RGB)
     assert XYZ.shape == (4, 5, 3)
     for index in np.ndindex(4, 5):
-        np.testing.assert_allclose(XYZ[index], display.XYZ_cd_m2(RGB[index]), rtol=1e-12)
+        np.testing.assert_allclose(XYZ[index], display.XYZ_cd_m2(RGB[index]), rtol=TOLERANCE_FLOAT)
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
@@ -98,7 +99,7 @@ def test_settle_transient_is_exponential_with_rise_and_fall() -> None:
     black, white = display.XYZ_cd_m2(BLACK), display.XYZ_cd_m2(WHITE)
     display.show(WHITE)
     rise_s = display.rise_time_constant_s
-    np.testing.assert_allclose(display.emitted_XYZ_cd_m2(), black, rtol=1e-12)
+    np.testing.assert_allclose(display.emitted_XYZ_cd_m2(), black, rtol=TOLERANCE_FLOAT)
     np.testing.assert_allclose(
         display.emitted_XYZ_cd_m2(10.0 + rise_s), white + (black - white) * math.exp(-1.0)
     )
@@ -117,7 +118,7 @@ def test_pipeline_delay_keeps_the_old_patch() -> None:
     display = SimulatedDisplay("ips", clock=clock, pipeline_delay_s=0.05, response_time_s=0.01)
     black, white = display.XYZ_cd_m2(BLACK), display.XYZ_cd_m2(WHITE)
     display.show(WHITE)
-    np.testing.assert_allclose(display.emitted_XYZ_cd_m2(0.049), black, rtol=1e-12)
+    np.testing.assert_allclose(display.emitted_XYZ_cd_m2(0.049), black, rtol=TOLERANCE_FLOAT)
     np.testing.assert_allclose(
         display.emitted_XYZ_cd_m2(0.06), white + (black - white) * math.exp(-1.0)
     )
@@ -131,7 +132,7 @@ def test_change_during_the_transient_starts_from_what_is_emitted() -> None:
     clock.sleep(0.01)
     halfway = display.emitted_XYZ_cd_m2()
     display.show(BLACK)
-    np.testing.assert_allclose(display.emitted_XYZ_cd_m2(), halfway, rtol=1e-12)
+    np.testing.assert_allclose(display.emitted_XYZ_cd_m2(), halfway, rtol=TOLERANCE_FLOAT)
     assert display.emitted_XYZ_cd_m2(0.02)[1] < halfway[1]
 
 

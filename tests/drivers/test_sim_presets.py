@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from drivers.sim import DISPLAY_PRESETS, DisplayPreset, SimulatedDisplay
+from tests.helpers import TOLERANCE_FLOAT
 
 WHITE = (1.0, 1.0, 1.0)
 BLACK = (0.0, 0.0, 0.0)
@@ -107,7 +108,7 @@ def test_woled_abl_dims_full_field_white() -> None:
     np.testing.assert_allclose(full / window, 0.8, rtol=1e-3)
     # A bright background loads the panel too.
     bright_surround = display.XYZ_cd_m2(WHITE, window_percent=10.0, background=WHITE)[1]
-    np.testing.assert_allclose(bright_surround, full, rtol=1e-12)
+    np.testing.assert_allclose(bright_surround, full, rtol=TOLERANCE_FLOAT)
 
 
 @pytest.mark.parametrize("name", ["ips", "wide", "crosstalk"])
@@ -116,7 +117,7 @@ def test_no_abl_on_lcds(name: str) -> None:
     np.testing.assert_allclose(
         display.XYZ_cd_m2(WHITE, window_percent=100.0),
         display.XYZ_cd_m2(WHITE, window_percent=10.0),
-        rtol=1e-12,
+        rtol=TOLERANCE_FLOAT,
     )
 
 
@@ -124,7 +125,9 @@ def test_crosstalk_toe_crushes_near_black() -> None:
     display = SimulatedDisplay("crosstalk")
     black = display.XYZ_cd_m2(BLACK)
     for code in range(1, 9):
-        np.testing.assert_allclose(display.XYZ_cd_m2((code / 255,) * 3), black, rtol=1e-12)
+        np.testing.assert_allclose(
+            display.XYZ_cd_m2((code / 255,) * 3), black, rtol=TOLERANCE_FLOAT
+        )
     assert display.XYZ_cd_m2((12 / 255,) * 3)[1] > black[1]
 
 
@@ -163,7 +166,7 @@ def test_custom_preset_accepted_and_validated() -> None:
     )
     display = SimulatedDisplay(preset)
     assert display.name == "custom"
-    np.testing.assert_allclose(display.XYZ_cd_m2(WHITE)[1], 100.0, rtol=1e-12)
+    np.testing.assert_allclose(display.XYZ_cd_m2(WHITE)[1], 100.0, rtol=TOLERANCE_FLOAT)
     with pytest.raises(ValueError, match="tone_curve"):
         DisplayPreset(
             name="bad",

@@ -19,6 +19,7 @@ from profiles.argyll import (
     write_ti3,
 )
 from profiles.cgats import CGATSError, read_cgats
+from tests.helpers import TOLERANCE_FLOAT
 
 RESOURCES = Path(__file__).resolve().parents[1] / "resources" / "cgats"
 FIXED = {"CREATED": "Mon Dec 14 12:00:00 2026"}
@@ -81,10 +82,10 @@ def test_write_cal_golden_bytes(tmp_path):
 def test_read_golden_ti3():
     ti3 = read_ti3(RESOURCES / "golden.ti3")
     assert ti3.sample_ids == ["1", "2", "3", "4", "5", "6"]
-    np.testing.assert_allclose(ti3.RGB, GOLDEN_RGB, atol=1e-12)
+    np.testing.assert_allclose(ti3.RGB, GOLDEN_RGB, atol=TOLERANCE_FLOAT)
     np.testing.assert_allclose(ti3.XYZ_cd_m2, GOLDEN_XYZ_cd_m2, rtol=1e-9)
     assert ti3.luminance_cd_m2 == 120.0 and ti3.normalized
-    np.testing.assert_allclose(ti3.XYZ_relative[0], [0.95, 1.0, 1.0875], rtol=1e-12)
+    np.testing.assert_allclose(ti3.XYZ_relative[0], [0.95, 1.0, 1.0875], rtol=TOLERANCE_FLOAT)
     assert ti3.keywords["TRISTIM_PLAN"] == "plan-0001"
     assert ti3.keywords["TARGET_INSTRUMENT"] == "tristim simulated colorimeter"
     assert ti3.calibration is not None and ti3.calibration.shape == (4, 4)
@@ -293,7 +294,7 @@ def test_write_ti3_overridable_keywords(tmp_path, rng):
 
 def test_read_golden_ti1():
     ti1 = read_ti1(RESOURCES / "golden.ti1")
-    np.testing.assert_allclose(ti1.RGB, GOLDEN_RGB, atol=1e-12)
+    np.testing.assert_allclose(ti1.RGB, GOLDEN_RGB, atol=TOLERANCE_FLOAT)
     assert ti1.expected_XYZ is not None
     np.testing.assert_allclose(ti1.expected_XYZ, GOLDEN_XYZ_cd_m2 / 120.0, rtol=1e-9)
     assert ti1.keywords["APPROX_WHITE_POINT"] == "95.000000 100.000000 108.750000"

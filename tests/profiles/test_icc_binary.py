@@ -26,6 +26,7 @@ from profiles.icc.binary import (
     pad4,
     padding_length,
 )
+from tests.helpers import TOLERANCE_S15F16
 
 
 class TestS15Fixed16:
@@ -61,7 +62,7 @@ class TestS15Fixed16:
         values = np.arange(12, dtype=float).reshape(2, 2, 3) / 7.0
         assert len(encode_s15Fixed16(values)) == 48
         decoded = decode_s15Fixed16(encode_s15Fixed16(values), 0, 12).reshape(2, 2, 3)
-        np.testing.assert_allclose(decoded, values, atol=0.5 / 65536)
+        np.testing.assert_allclose(decoded, values, atol=TOLERANCE_S15F16)
 
     def test_out_of_range_and_nan(self):
         for bad in (32768.0, -32768.1, np.nan, np.inf, -np.inf):

@@ -15,6 +15,7 @@ from profiles.icc import (
     matrix_chad_Bradford,
     read_profile,
 )
+from tests.helpers import TOLERANCE_FLOAT, TOLERANCE_S15F16
 
 #: Bradford D65 → D50 as ICC.1:2010 Annex E and LittleCMS compute it (4 decimals).
 BRADFORD_D65_TO_D50 = np.array(
@@ -53,16 +54,18 @@ def _build(**changes):
 
 def test_bradford_reference():
     np.testing.assert_allclose(matrix_chad_Bradford(D65_XYZ), BRADFORD_D65_TO_D50, atol=1e-4)
-    np.testing.assert_allclose(matrix_chad_Bradford(D65_XYZ) @ D65_XYZ, D50_XYZ, atol=1e-12)
-    np.testing.assert_allclose(matrix_chad_Bradford(D50_XYZ), np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(
+        matrix_chad_Bradford(D65_XYZ) @ D65_XYZ, D50_XYZ, atol=TOLERANCE_FLOAT
+    )
+    np.testing.assert_allclose(matrix_chad_Bradford(D50_XYZ), np.eye(3), atol=TOLERANCE_FLOAT)
 
 
 @pytest.mark.parametrize("version", [4, 2])
 def test_colorants_are_adapted_with_chad(version):
     profile = read_profile(_build(version=version).to_bytes())
     chad = matrix_chad_Bradford(WHITE_XYZ)
-    np.testing.assert_allclose(profile.chad, chad, atol=0.5 / 65536)
-    np.testing.assert_allclose(profile.colorants_D50, chad @ COLORANTS_XYZ, atol=0.5 / 65536)
+    np.testing.assert_allclose(profile.chad, chad, atol=TOLERANCE_S15F16)
+    np.testing.assert_allclose(profile.colorants_D50, chad @ COLORANTS_XYZ, atol=TOLERANCE_S15F16)
     # Un-adapting with the stored chad gives the measured colorants back.
     np.testing.assert_allclose(
         np.linalg.inv(profile.chad) @ profile.colorants_D50, COLORANTS_XYZ, atol=5e-5

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from profiles.icc.curves import ParametricCurve, TabulatedCurve, effective_gamma
-from tests.helpers import TOLERANCE_ABSOLUTE_TESTS
+from tests.helpers import TOLERANCE_ABSOLUTE_TESTS, TOLERANCE_FLOAT
 
 LCMS_PATH = "/usr/lib/x86_64-linux-gnu/liblcms2.so.2"
 
@@ -118,7 +118,7 @@ class TestTabulatedCurve:
         x = np.linspace(0, 1, 101)
         np.testing.assert_allclose(curve.evaluate_inverse(curve.evaluate(x)), x, atol=2e-3)
         np.testing.assert_allclose(
-            TabulatedCurve.from_gamma(2.0).evaluate_inverse([0.25]), [0.5], atol=1e-12
+            TabulatedCurve.from_gamma(2.0).evaluate_inverse([0.25]), [0.5], atol=TOLERANCE_FLOAT
         )
         with pytest.raises(ValueError, match="monotonic"):
             TabulatedCurve([0.0, 0.6, 0.4, 1.0]).evaluate_inverse(0.5)

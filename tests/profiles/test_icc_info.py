@@ -4,27 +4,15 @@ from __future__ import annotations
 
 import datetime as dt
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from profiles.icc import ParametricCurve, TabulatedCurve, build_display_profile, write_profile
+from tests.helpers import run_calib
 
 SRGB_ICM = Path("/usr/share/color/argyll/ref/sRGB.icm")
-
-
-def _calib(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "calib", *args],
-        capture_output=True,
-        text=True,
-        timeout=60,
-        stdin=subprocess.DEVNULL,
-        check=False,
-    )
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +37,7 @@ def written(tmp_path_factory) -> Path:
 
 
 def test_info_on_a_written_profile(written):
-    result = _calib("info", str(written))
+    result = run_calib("info", str(written))
     assert result.returncode == 0, result.stderr
     out = result.stdout
     assert "Info test display" in out
@@ -67,7 +55,7 @@ def test_info_on_a_written_profile(written):
 
 
 def test_info_json(written):
-    result = _calib("info", "--json", str(written))
+    result = run_calib("info", "--json", str(written))
     assert result.returncode == 0, result.stderr
     info = json.loads(result.stdout)
     assert info["description"] == "Info test display"
@@ -84,7 +72,7 @@ def test_info_json(written):
 def test_info_on_argyll_srgb():
     if not SRGB_ICM.exists():
         pytest.fail(f"{SRGB_ICM} is missing (apt-get install argyll-ref)")
-    result = _calib("info", str(SRGB_ICM))
+    result = run_calib("info", str(SRGB_ICM))
     assert result.returncode == 0, result.stderr
     assert "sRGB IEC61966-2.1" in result.stdout
     assert "2.2.0" in result.stdout
@@ -100,7 +88,7 @@ def test_info_on_argyll_srgb():
 def test_info_on_a_non_profile(tmp_path, content):
     path = tmp_path / "not-a-profile.icc"
     path.write_bytes(content)
-    result = _calib("info", str(path))
+    result = run_calib("info", str(path))
     assert result.returncode != 0
     assert result.stdout == ""
     lines = result.stderr.strip().splitlines()
@@ -111,7 +99,7 @@ def test_info_on_a_non_profile(tmp_path, content):
 
 
 def test_info_on_a_missing_file(tmp_path):
-    result = _calib("info", str(tmp_path / "missing.icc"))
+    result = run_calib("info", str(tmp_path / "missing.icc"))
     assert result.returncode != 0
     assert len(result.stderr.strip().splitlines()) == 1
     assert "Traceback" not in result.stderr

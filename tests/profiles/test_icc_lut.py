@@ -34,7 +34,7 @@ from profiles.icc.lut import (
 from profiles.icc.profile import read_profile, write_profile
 from profiles.icc.tags import LUT_TAG_SPECS, decode_tag, encode_tag, tag_type_for
 from profiles.icc.types import read_type, write_type
-from tests.helpers import TOLERANCE_ABSOLUTE_TESTS, require_tool
+from tests.helpers import TOLERANCE_ABSOLUTE_TESTS, TOLERANCE_FLOAT, require_tool
 
 IDENTITY = (TabulatedCurve.identity(),) * 3
 D50 = np.array([0.9642, 1.0, 0.8249])
@@ -85,7 +85,7 @@ class TestTetrahedralWeights:
         u = rng.random((500, 3))
         indices, weights = tetrahedral_weights(u, g)
         interpolated = np.einsum("nk,nkc->nc", weights, values[indices])
-        np.testing.assert_allclose(interpolated, u @ M.T + [0.1, 0.2, 0.3], atol=1e-12)
+        np.testing.assert_allclose(interpolated, u @ M.T + [0.1, 0.2, 0.3], atol=TOLERANCE_FLOAT)
 
     def test_weights_are_barycentric_and_nodes_in_range(self, rng):
         u = np.vstack([rng.random((200, 3)), np.eye(3), np.zeros((1, 3)), np.ones((1, 3))])
@@ -109,7 +109,7 @@ class TestCLUT:
         clut = _clut(grid=5)
         axis = np.linspace(0, 1, 5)
         nodes = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1)
-        np.testing.assert_allclose(clut.evaluate(nodes), clut.table, atol=1e-12)
+        np.testing.assert_allclose(clut.evaluate(nodes), clut.table, atol=TOLERANCE_FLOAT)
 
     def test_quantised_to_its_precision(self):
         table = np.full((2, 2, 2, 3), 0.3)
@@ -151,7 +151,7 @@ def test_write_read_write_is_byte_exact_and_evaluates_alike(name, rng):
     assert type(decoded) is type(value)
     assert write_type(signature, decoded) == element
     x = rng.random((200, value.clut.input_channels if value.clut else 3))
-    np.testing.assert_allclose(decoded.evaluate(x), value.evaluate(x), atol=1e-12)
+    np.testing.assert_allclose(decoded.evaluate(x), value.evaluate(x), atol=TOLERANCE_FLOAT)
 
 
 def test_mAB_layout():
@@ -260,10 +260,14 @@ class TestLutTags:
         x = rng.random((300, 3))
         for name in ("mAB A-CLUT-B", "mBA B-CLUT-A"):
             lut = LUTS[name]
-            np.testing.assert_allclose(lut16_from_lut(lut).evaluate(x), lut.evaluate(x), atol=1e-12)
+            np.testing.assert_allclose(
+                lut16_from_lut(lut).evaluate(x), lut.evaluate(x), atol=TOLERANCE_FLOAT
+            )
         b2a = LutBToA(IDENTITY, np.column_stack([np.eye(3) * 0.8, np.zeros(3)]), _tables(),
                       _clut(), IDENTITY)  # fmt: skip
-        np.testing.assert_allclose(lut16_from_lut(b2a).evaluate(x), b2a.evaluate(x), atol=1e-12)
+        np.testing.assert_allclose(
+            lut16_from_lut(b2a).evaluate(x), b2a.evaluate(x), atol=TOLERANCE_FLOAT
+        )
         with pytest.raises(ProfileError, match="offset"):
             lut16_from_lut(LUTS["mBA all five"])
 
@@ -340,7 +344,9 @@ def test_profile_reads_back_with_every_tag(lut_profiles, version, rng):
     table = {entry.signature: entry.offset for entry in profile.tag_table}
     assert table["A2B0"] == table["A2B1"] and table["B2A0"] == table["B2A1"]
     x = rng.random((100, 3))
-    np.testing.assert_allclose(profile.tags["A2B0"].evaluate(x), a2b.evaluate(x), atol=1e-12)
+    np.testing.assert_allclose(
+        profile.tags["A2B0"].evaluate(x), a2b.evaluate(x), atol=TOLERANCE_FLOAT
+    )
     if version == 4:
         assert profile.profile_id_valid
 

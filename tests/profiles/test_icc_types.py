@@ -13,6 +13,7 @@ from profiles.icc.binary import ProfileError
 from profiles.icc.curves import ParametricCurve, TabulatedCurve
 from profiles.icc.tags import TAG_SPECS, decode_tag, encode_tag, tag_type_for
 from profiles.icc.types import TYPE_HANDLERS, read_type, write_type
+from tests.helpers import TOLERANCE_S15F16
 
 VALUES = {
     "XYZ ": [np.array([0.9642, 1.0, 0.8249]), np.array([[0.1, 0.2, 0.3], [-1.5, 2.0, 300.0]])],
@@ -48,9 +49,9 @@ def test_write_read_write(signature):
         decoded = read_type(element)
         assert write_type(signature, decoded) == element
         if isinstance(value, np.ndarray):
-            np.testing.assert_allclose(decoded, value, atol=0.5 / 65536)
+            np.testing.assert_allclose(decoded, value, atol=TOLERANCE_S15F16)
         elif isinstance(value, ParametricCurve):
-            np.testing.assert_allclose(decoded.params, value.params, atol=0.5 / 65536)
+            np.testing.assert_allclose(decoded.params, value.params, atol=TOLERANCE_S15F16)
         else:
             assert decoded == value
 
@@ -91,7 +92,7 @@ def test_text_round_trips(text):
 )
 def test_XYZ_round_trips(values):
     element = write_type("XYZ ", values)
-    np.testing.assert_allclose(read_type(element), values, atol=0.5 / 65536 + 1e-9)
+    np.testing.assert_allclose(read_type(element), values, atol=TOLERANCE_S15F16 + 1e-9)
     assert write_type("XYZ ", read_type(element)) == element
 
 
