@@ -18,7 +18,7 @@ from calib.colorimetry import delta_E_statistics
 from calib.errors import CalibError
 from calib.model import MODEL_CHOICES, FitWarning, fit_display_model
 from calib.model.checks import check_readings
-from calib.model.matrix import reference_white
+from calib.model.readings import reference_white
 from calib.records import FitResult
 from calib.report import display_report
 from calib.verify import (

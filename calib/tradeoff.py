@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_relative, delta_E2000, delta_E_statistics
 from calib.errors import CalibError
-from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
-from calib.model.matrix import reference_white
+from calib.model import DISPLAY_MODEL_METHODS, DisplayModel, fit_display_model
+from calib.model.readings import reference_white
 from calib.patches import PlanSpec, make_plan
 from calib.verify import model_delta_E, select_model
 
@@ -60,7 +60,7 @@ def _PCS_Lab(XYZ: NDArray, white: NDArray) -> NDArray:
     return XYZ_to_Lab_relative((XYZ / white[1]) @ cat.T, D50_XYZ)
 
 
-def _fit_or_none(method: str, RGB: NDArray, XYZ: NDArray, white: NDArray):
+def _fit_or_none(method: str, RGB: NDArray, XYZ: NDArray, white: NDArray) -> DisplayModel | None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:

@@ -39,7 +39,7 @@ from calib.adaptive.spec import (
 from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
 from calib.model.base import DisplayModel
 from calib.model.checks import ADDITIVITY_TOLERANCE, is_additive, worst_mixing_error
-from calib.model.matrix import reference_white
+from calib.model.readings import reference_white
 from calib.verify import ModelChoice, select_model
 
 __all__ = ["LUT_MIN_PATCHES", "MATRIX_MODELS", "measure_adaptively"]
