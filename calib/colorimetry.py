@@ -8,6 +8,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from profiles.icc.header import D50_XYZ as PCS_D50_XYZ
+
 __all__ = [
     "D50_XYZ",
     "CCT_K",
@@ -18,8 +20,8 @@ __all__ = [
     "xy_from_XYZ",
 ]
 
-#: ICC PCS illuminant (ICC.1, 7.2.16), Y = 1.
-D50_XYZ = np.array([0.9642, 1.0, 0.8249])
+#: ICC PCS illuminant (ICC.1, 7.2.16), Y = 1: the one definition, the ICC layer's.
+D50_XYZ = PCS_D50_XYZ
 
 
 def XYZ_to_Lab_relative(XYZ: ArrayLike, white_XYZ: ArrayLike) -> NDArray[np.float64]:
