@@ -85,6 +85,12 @@ def read_resume_state(path: Path) -> ResumeState:
         raise CalibError(f"{path}: TRISTIM_SETUP is not valid JSON ({exc})") from None
     if not isinstance(setup, dict):
         raise CalibError(f"{path}: TRISTIM_SETUP is not a JSON object")
+    unknown = sorted(set(setup) - set(SETUP_FIELDS) - set(_TIMING_KEYS))
+    if unknown:
+        raise CalibError(
+            f"{path}: TRISTIM_SETUP has keys no tristim run writes ({', '.join(unknown)}); "
+            "the journal was edited or is another tool's"
+        )
     done: dict[str, MeasuredPatch] = {}
     for index, sample_id in enumerate(journal.sample_ids):
         X, Y, Z = (float(v) for v in journal.XYZ_cd_m2[index])

@@ -67,3 +67,40 @@ def test_a_grown_plan_resumes(tmp_path: Path) -> None:
     assert resumed.from_journal == stop_after
     assert int(resumed.plan.mask("fit").sum()) == LUT_PLAN_FIT_PATCHES
     assert resumed.measured == len(resumed.plan) - stop_after
+
+
+def _journal_with_setup(tmp_path: Path, edit) -> Path:
+    """An interrupted run's journal whose TRISTIM_SETUP JSON ``edit`` rewrites."""
+    import json
+
+    with pytest.raises(CalibError, match="Resume with"):
+        measure(settings_for(tmp_path, "ips", sim_stop_after=5))
+    journal = tmp_path / "d.journal.ti3"
+    text = journal.read_text()
+    start = text.index("BEGIN_TRISTIM_SETUP\n") + len("BEGIN_TRISTIM_SETUP\n")
+    end = text.index("\nEND_TRISTIM_SETUP", start)
+    setup = edit(json.loads(text[start:end]))
+    journal.write_text(text[:start] + json.dumps(setup) + text[end:])
+    return journal
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda s: s | {"output": "/etc/x.icc"}, "keys no tristim run writes \\(output\\)"),
+        (lambda s: s | {"model": "lut"}, "keys no tristim run writes \\(model\\)"),
+        (lambda s: s | {"seed": "3"}, 'TRISTIM_SETUP seed is "3", not a int'),
+        (lambda s: s | {"bit_depth": None}, "TRISTIM_SETUP bit_depth is null"),
+        (
+            lambda s: s | {"settle_model": {"update_delay_z": 0.1}},
+            "settle_model must have the numbers",
+        ),
+    ],
+)
+def test_a_journal_whose_setup_was_tampered_with_is_refused_in_one_line(
+    tmp_path: Path, edit, message: str
+) -> None:
+    journal = _journal_with_setup(tmp_path, edit)
+    with pytest.raises(CalibError, match=message) as raised:
+        measure(run_specs(output=tmp_path / "d.icc", resume=journal))
+    assert str(journal) in str(raised.value) and "\n" not in str(raised.value)
