@@ -44,7 +44,7 @@ def fit_readings(
     seed: int = 0,
     white_XYZ_cd_m2: NDArray[np.float64] | None = None,
     description: str | None = None,
-    icc_version: int = 4,
+    icc_version: int = 2,
 ) -> FitResult:
     """Fit ``model`` (or choose one with ``auto``) and measure its held-out error.
 

@@ -173,7 +173,7 @@ class FitSpec:
     """The model to fit, the profile to write and the gamut references to report."""
 
     model: str = "auto"
-    icc_version: int = 4
+    icc_version: int = 2
     description: str | None = None
     references: tuple[str, ...] = ("srgb",)
     seed: int = 0

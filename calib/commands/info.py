@@ -84,6 +84,15 @@ def _numbers(values: Any) -> list[float]:
     return [float(v) for v in values]
 
 
+def _gamma_text(gamma: float) -> str:
+    """Say the effective gamma, or why there is none (a curve at 0 or 1 at mid-grey)."""
+    import math
+
+    if math.isfinite(gamma):
+        return f"effective gamma ≈ {gamma:.2f}"
+    return "no effective gamma (the curve is 0 or 1 at 50 % input: constant or degenerate)"
+
+
 def _curve_summary(curve: object) -> dict[str, Any]:
     from profiles.icc.curves import ParametricCurve, TabulatedCurve, effective_gamma
 
@@ -101,7 +110,7 @@ def _curve_summary(curve: object) -> dict[str, Any]:
             params = ", ".join(f"{n}={p:.5g}" for n, p in zip(names, curve.params))
             summary["text"] = (
                 f"para type {curve.function_type} ({params}), "
-                f"effective gamma ≈ {summary['effective_gamma']:.2f}"
+                f"{_gamma_text(summary['effective_gamma'])}"
             )
         return summary
     if isinstance(curve, TabulatedCurve):
@@ -119,7 +128,7 @@ def _curve_summary(curve: object) -> dict[str, Any]:
             "type": "curv",
             "entries": len(curve.values),
             "effective_gamma": gamma,
-            "text": f"tabulated, {len(curve.values)} entries, effective gamma ≈ {gamma:.2f}",
+            "text": f"tabulated, {len(curve.values)} entries, {_gamma_text(gamma)}",
         }
     return {"type": None, "text": "not a curve this reader decodes (kept raw)"}
 

@@ -78,9 +78,10 @@ def icc_version_option(function: F) -> F:
     return click.option(
         "--icc-version",
         type=click.Choice(["2", "4"]),
-        default="4",
+        default="2",
         show_default=True,
-        help="ICC profile version to write.",
+        help="ICC profile version to write: 2 is what ArgyllCMS, DisplayCAL and browsers "
+        "read everywhere (as dispcal and DisplayCAL write display profiles); 4 on request.",
     )(function)
 
 

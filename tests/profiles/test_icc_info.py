@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -103,3 +104,22 @@ def test_info_on_a_missing_file(tmp_path):
     assert result.returncode != 0
     assert len(result.stderr.strip().splitlines()) == 1
     assert "Traceback" not in result.stderr
+
+
+def test_info_on_a_zero_trc_says_there_is_no_gamma(tmp_path: Path) -> None:
+    colorants = np.array(
+        [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]
+    )
+    zero = TabulatedCurve(np.zeros(16))
+    profile = build_display_profile(
+        colorants_XYZ=colorants,
+        white_XYZ=colorants.sum(axis=1),
+        curves=[zero, zero, zero],
+        luminance_cd_m2=100.0,
+        description="zero TRC",
+    )
+    path = write_profile(profile, tmp_path / "zero.icc")
+    result = run_calib("info", str(path))
+    assert result.returncode == 0, result.stderr
+    assert not re.search(r"\bnan\b", result.stdout)
+    assert "no effective gamma (the curve is 0 or 1 at 50 % input" in result.stdout
