@@ -19,7 +19,12 @@ from calib.patches import LUT_PLAN_FIT_PATCHES, make_plan
 from calib.progress import quiet
 from calib.specs import JournalSpec, RunSpecs
 
-__all__ = ["dry_run_lines"]
+__all__ = ["EXACT_TRIAL_MAX_PATCHES", "dry_run_lines"]
+
+#: Plans up to this size are run on the simulator to estimate their time exactly; a larger
+#: one (a big chart) from a run of this many of its patches, scaled, so that the estimate
+#: takes seconds whatever the size.
+EXACT_TRIAL_MAX_PATCHES = 1000
 
 
 def _fixed_plan_lines(specs: RunSpecs) -> tuple[list[str], int]:
@@ -75,6 +80,8 @@ def dry_run_lines(specs: RunSpecs) -> list[str]:
     if specs.devices.meter != "sim":
         meter = specs.devices.meter
         return [*lines, nominal_estimate_line(meter, specs.devices.settle_time_s, low, high)]
+    if high > EXACT_TRIAL_MAX_PATCHES:
+        return [*lines, _sampled_estimate_line(specs)]
     from calib.calibrate import measure
 
     with tempfile.TemporaryDirectory(prefix="tristim-dry-run-") as folder:
@@ -92,3 +99,37 @@ def dry_run_lines(specs: RunSpecs) -> list[str]:
         f"'{specs.devices.preset}'"
     )
     return lines
+
+
+def _sampled_estimate_line(specs: RunSpecs) -> str:
+    """Estimate a large fixed plan from a simulated run of a random sample of its patches.
+
+    The sample is measured as the real run would measure it (settle measurement, order,
+    dark readings taking longer), and its time scaled by the plan's size: jumps between
+    a sample's patches are larger than between the plan's, so this errs long.
+    """
+    import numpy as np
+
+    from calib.calibrate import measure
+    from profiles.argyll import write_ti1
+
+    plan = make_plan(specs.plan.plan_spec())
+    rng = np.random.default_rng(specs.plan.seed)
+    sample = plan.RGB[np.sort(rng.choice(len(plan), EXACT_TRIAL_MAX_PATCHES, replace=False))]
+    with tempfile.TemporaryDirectory(prefix="tristim-dry-run-") as folder:
+        chart = Path(folder) / "sample.ti1"
+        write_ti1(chart, sample)
+        trial = dataclasses.replace(
+            specs,
+            journal=JournalSpec(output=Path(folder) / "dry.icc"),
+            devices=dataclasses.replace(specs.devices, stop_after=None),
+            plan=dataclasses.replace(specs.plan, chart=chart),
+        )
+        with quiet():
+            result = measure(trial)
+    total_s = result.measuring_time_s * len(plan) / len(sample)
+    return (
+        f"Estimate       about {total_s:.0f} s of measuring for {len(plan)} patches: "
+        f"{len(sample)} of them, chosen at random, run on the simulated display "
+        f"'{specs.devices.preset}' and scaled"
+    )

@@ -160,6 +160,8 @@ def make_plan(spec: PlanSpec | None = None) -> Plan:
         from profiles.argyll import read_ti1
 
         chart_RGB = read_ti1(spec.chart).RGB
+        if len(chart_RGB) == 0:
+            raise CalibError(f"{spec.chart}: the chart has no patches (NUMBER_OF_SETS 0)")
         return Plan(spec, chart_RGB, ("fit",) * len(chart_RGB))
     fit = [
         make_patch_set("white", spec.white_repeats - 1 if spec.white_repeats > 1 else 1),

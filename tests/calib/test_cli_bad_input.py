@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from tests.helpers import run_calib
@@ -80,3 +81,31 @@ def test_debug_shows_the_traceback(tmp_path):
     result = run_calib("--debug", "info", "fake.icc", cwd=tmp_path)
     assert result.returncode != 0
     assert "Traceback" in result.stderr
+
+
+def test_an_empty_chart_is_refused_before_anything_is_opened_or_written(tmp_path):
+    from profiles.argyll import write_ti1
+
+    write_ti1(tmp_path / "empty.ti1", np.zeros((0, 3)))
+    result = run_calib("measure", "empty.ti1", "-o", "e.ti3", cwd=tmp_path)
+    assert_one_line_error(result, "empty.ti1", "no patches")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty.ti1"]  # no journal left
+
+
+def test_the_dry_run_of_a_big_chart_is_estimated_from_a_sample(tmp_path):
+    import re
+
+    from calib.dry_run import EXACT_TRIAL_MAX_PATCHES
+    from profiles.argyll import write_ti1
+
+    count = 3 * EXACT_TRIAL_MAX_PATCHES
+    write_ti1(tmp_path / "big.ti1", np.random.default_rng(1).random((count, 3)))
+    result = run_calib("measure", "big.ti1", "--dry-run", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    found = re.search(r"about (\d+) s of measuring for (\d+) patches: (\d+) of them", result.stdout)
+    assert found, result.stdout
+    total_s, patches, sampled = (int(v) for v in found.groups())
+    assert (patches, sampled) == (count, EXACT_TRIAL_MAX_PATCHES)
+    # The simulated ips display: a reading and a settle wait cost 0.3 to 2 s per patch.
+    assert 0.3 * count < total_s < 2.0 * count
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.ti1"]
