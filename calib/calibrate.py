@@ -31,7 +31,7 @@ from calib.journal import (
 from calib.patches import Plan, PlanSpec, grow_plan_for_lut, make_plan
 from calib.records import CalibrationReport, FitResult, Measurements, PatchCounts, Timing
 from calib.sequence import MeasuredPatch, Runner
-from calib.specs import DEFAULT_SETTLE_S, FitSpec, RunSpecs
+from calib.specs import DEFAULT_SETTLE_S, FitSpec, RunSpecs, readable
 
 if TYPE_CHECKING:
     from calib.adaptive import AdaptiveSpec
@@ -343,7 +343,7 @@ def profile_file(measurements: Path, output: Path, fit: FitSpec) -> CalibrationR
             model=fit.model,
             seed=fit.seed,
             white_XYZ_cd_m2=white,
-            description=fit.description or output.stem,
+            description=fit.description or readable(output.stem),
             icc_version=fit.icc_version,
         )
     except CalibError as exc:

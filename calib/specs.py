@@ -34,6 +34,7 @@ __all__ = [
     "JournalSpec",
     "PlanChoice",
     "RunSpecs",
+    "readable",
     "run_specs",
     "specs_from_options",
 ]
@@ -170,13 +171,36 @@ class PlanChoice:
 
 @dataclass(frozen=True)
 class FitSpec:
-    """The model to fit, the profile to write and the gamut references to report."""
+    """The model to fit, the profile to write and the gamut references to report.
+
+    A description from bytes that are not UTF-8 (a Latin-1 terminal, a file name) is
+    checked when the spec is made, before anything is measured: see :func:`readable`.
+    """
 
     model: str = "auto"
     icc_version: int = 2
     description: str | None = None
     references: tuple[str, ...] = ("srgb",)
     seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.description is not None:
+            object.__setattr__(self, "description", readable(self.description))
+
+
+def readable(text: str) -> str:
+    """Return ``text`` with each byte that was not UTF-8 read as Latin-1.
+
+    Python hands undecodable bytes of the command line and of file names over as lone
+    surrogates (U+DC80–U+DCFF, PEP 383), which no profile text can encode; this turns each
+    back into the Latin-1 character of its byte, the likeliest reading of such a byte.
+
+    >>> readable("caf\udce9")
+    'café'
+    >>> readable("plain")
+    'plain'
+    """
+    return "".join(chr(ord(c) - 0xDC00) if 0xDC80 <= ord(c) <= 0xDCFF else c for c in text)
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ def run_calib(
         [sys.executable, "-m", "calib", *args],
         capture_output=True,
         text=True,
+        errors="surrogateescape",  # a file name that is not UTF-8 comes back as it went in
         timeout=timeout_s,
         cwd=cwd,
         env=env,

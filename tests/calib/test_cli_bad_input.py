@@ -109,3 +109,19 @@ def test_the_dry_run_of_a_big_chart_is_estimated_from_a_sample(tmp_path):
     # The simulated ips display: a reading and a settle wait cost 0.3 to 2 s per patch.
     assert 0.3 * count < total_s < 2.0 * count
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.ti1"]
+
+
+def test_a_description_or_file_name_that_is_not_utf8_is_read_as_latin1(tmp_path):
+    """Bytes that are not UTF-8 (a Latin-1 terminal) reach the profile as text, not a crash."""
+    from profiles.icc import read_profile
+
+    latin1 = "caf\udce9"  # the byte 0xE9 as Python hands it over (PEP 383)
+    result = run_calib(
+        "calibrate", "--patches", "8", "--verify", "0", "--settle", "0.1", "-o", "d.icc",
+        "--description", latin1, cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert read_profile(tmp_path / "d.icc").description == "café"
+    result = run_calib("profile", "d.ti3", "-o", f"{latin1}.icc", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert read_profile(tmp_path / f"{latin1}.icc").description == "café"
