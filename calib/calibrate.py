@@ -24,8 +24,10 @@ from calib.devices import Devices, open_devices
 from calib.journal import (
     check_journal_matches,
     create_journal,
+    fit_json,
     journalled,
     read_resume_state,
+    resumed_specs,
     setup_json,
 )
 from calib.patches import Plan, PlanSpec, grow_plan_for_lut, make_plan
@@ -97,7 +99,7 @@ def _starting_point(specs: RunSpecs) -> _Start:
     plan_spec: PlanSpec = specs.plan.plan_spec()
     if specs.journal.resume is not None:
         state = read_resume_state(specs.journal.resume)
-        specs = specs.with_setup(state.setup, specs.journal.resume)
+        specs = resumed_specs(specs, state, specs.journal.resume)
         plan_spec, adaptive, timing, done = state.plan, state.adaptive, state.timing, state.done
     plan = make_plan(plan_spec)
     if adaptive is None:
@@ -112,6 +114,7 @@ def _new_journal(start: _Start, devices: Devices, timing: Timing) -> Ti3Journal:
     keywords = {
         "TRISTIM_PLAN": start.plan.spec.to_json(),
         "TRISTIM_SETUP": setup_json(start.specs.devices, timing),
+        "TRISTIM_FIT": fit_json(start.specs.fit),
     }
     if start.adaptive is not None:
         keywords["TRISTIM_ADAPTIVE"] = start.adaptive.to_json()
@@ -209,6 +212,7 @@ def _measure_plan(
         measured=len(by_id) - len(done),
         from_journal=len(done),
         measuring_time_s=float(devices.clock.monotonic() - start_s),
+        fit=specs.fit,
     )
 
 
@@ -268,6 +272,7 @@ def _measure_adaptive(
         from_journal=recorder.from_journal,
         measuring_time_s=float(devices.clock.monotonic() - start_s),
         adaptive=result,
+        fit=specs.fit,
     )
 
 
@@ -283,6 +288,7 @@ def run_calibration(
     from profiles.argyll import write_ti3
 
     taken = measure(specs, devices=devices, progress=progress, ask=ask)
+    fit = taken.fit or specs.fit
     plan, XYZ = taken.plan, taken.XYZ_cd_m2
     fit_mask, verify_mask = plan.mask("fit"), plan.mask("verify")
     output = specs.journal.output
@@ -298,16 +304,16 @@ def run_calibration(
     result = fit_readings(
         plan.RGB[fit_mask],
         XYZ[fit_mask],
-        model=specs.fit.model,
+        model=fit.model,
         verify_RGB=plan.RGB[verify_mask],
         verify_XYZ_cd_m2=XYZ[verify_mask],
-        seed=specs.fit.seed,
-        description=specs.fit.description or f"tristim {{model}} ({taken.instrument})",
-        icc_version=specs.fit.icc_version,
+        seed=fit.seed,
+        description=fit.description or f"tristim {{model}} ({taken.instrument})",
+        icc_version=fit.icc_version,
     )
     return _written(
         result,
-        specs.fit,
+        fit,
         output,
         measurements=measurements,
         journal=taken.journal,

@@ -25,7 +25,7 @@ from calib.errors import CalibError
 from calib.patches import Plan, PlanSpec
 from calib.records import Timing
 from calib.sequence import MeasuredPatch
-from calib.specs import SETUP_FIELDS, DeviceSpec, JournalSpec
+from calib.specs import SETUP_FIELDS, DeviceSpec, FitSpec, JournalSpec, RunSpecs, flag_of
 from drivers.base import DriverError, Reading
 
 if TYPE_CHECKING:
@@ -34,13 +34,20 @@ if TYPE_CHECKING:
     from profiles.argyll import Ti3Journal
 
 __all__ = [
+    "FIT_FIELDS",
     "ResumeState",
     "check_journal_matches",
     "create_journal",
+    "fit_json",
     "journalled",
     "read_resume_state",
+    "resumed_specs",
     "setup_json",
 ]
+
+#: The FitSpec fields a journal's TRISTIM_FIT records: what the profile of a resumed run is
+#: built with (the seed is the devices').
+FIT_FIELDS = ("model", "icc_version", "description", "references")
 
 #: The settle timing's keys in TRISTIM_SETUP.
 _TIMING_KEYS = ("settle_time_s", "settle_model")
@@ -55,6 +62,8 @@ class ResumeState:
     setup: dict[str, Any]
     timing: Timing
     done: dict[str, MeasuredPatch]
+    #: TRISTIM_FIT (None in journals written before it was kept).
+    fit: dict[str, Any] | None = None
 
 
 def setup_json(devices: DeviceSpec, timing: Timing) -> str:
@@ -63,6 +72,13 @@ def setup_json(devices: DeviceSpec, timing: Timing) -> str:
     setup["settle_time_s"] = timing.settle_time_s
     setup["settle_model"] = None if timing.settle_model is None else timing.settle_model.as_dict()
     return json.dumps(setup, sort_keys=True)
+
+
+def fit_json(fit: FitSpec) -> str:
+    """Return the TRISTIM_FIT keyword: the options the profile is built with."""
+    values = {name: getattr(fit, name) for name in FIT_FIELDS}
+    values["references"] = list(fit.references)
+    return json.dumps(values, sort_keys=True)
 
 
 def read_resume_state(path: Path) -> ResumeState:
@@ -79,24 +95,110 @@ def read_resume_state(path: Path) -> ResumeState:
         from calib.adaptive import AdaptiveSpec
 
         adaptive = AdaptiveSpec.from_json(keywords["TRISTIM_ADAPTIVE"])
-    try:
-        setup = json.loads(keywords["TRISTIM_SETUP"])
-    except ValueError as exc:
-        raise CalibError(f"{path}: TRISTIM_SETUP is not valid JSON ({exc})") from None
-    if not isinstance(setup, dict):
-        raise CalibError(f"{path}: TRISTIM_SETUP is not a JSON object")
+    setup = _json_object(keywords, "TRISTIM_SETUP", path)
     unknown = sorted(set(setup) - set(SETUP_FIELDS) - set(_TIMING_KEYS))
     if unknown:
         raise CalibError(
             f"{path}: TRISTIM_SETUP has keys no tristim run writes ({', '.join(unknown)}); "
             "the journal was edited or is another tool's"
         )
+    fit = _json_object(keywords, "TRISTIM_FIT", path) if "TRISTIM_FIT" in keywords else None
     done: dict[str, MeasuredPatch] = {}
     for index, sample_id in enumerate(journal.sample_ids):
         X, Y, Z = (float(v) for v in journal.XYZ_cd_m2[index])
         reading = Reading((X, Y, Z), 0.0, 0.0, "journal")
         done[sample_id] = MeasuredPatch(index, sample_id, journal.RGB[index], reading)
-    return ResumeState(spec, adaptive, setup, _timing_of(setup, path), done)
+    return ResumeState(spec, adaptive, setup, _timing_of(setup, path), done, fit)
+
+
+def _json_object(keywords: dict[str, str], name: str, path: Path) -> dict[str, Any]:
+    try:
+        value = json.loads(keywords[name])
+    except ValueError as exc:
+        raise CalibError(f"{path}: {name} is not valid JSON ({exc})") from None
+    if not isinstance(value, dict):
+        raise CalibError(f"{path}: {name} is not a JSON object")
+    return value
+
+
+def resumed_specs(specs: RunSpecs, state: ResumeState, where: Path) -> RunSpecs:
+    """Return the specs a resumed run uses: the journal's devices, seed and fit options.
+
+    Only known keys are read, each checked against its field's type. An option given on
+    the command line that differs from the journal's is an error that names both values
+    (leaving it out resumes with the journal's).
+    """
+    devices = _merged(specs.devices, SETUP_FIELDS, state.setup, specs.given, where)
+    fit = specs.fit
+    if state.fit is not None:
+        unknown = sorted(set(state.fit) - set(FIT_FIELDS))
+        if unknown:
+            raise CalibError(
+                f"{where}: TRISTIM_FIT has keys no tristim run writes ({', '.join(unknown)})"
+            )
+        values = dict(state.fit)
+        if isinstance(values.get("references"), list):
+            values["references"] = tuple(values["references"])
+        fit = _merged(specs.fit, FIT_FIELDS, values, specs.given, where, kind="TRISTIM_FIT")
+    seed = devices.seed
+    return dataclasses.replace(
+        specs,
+        devices=devices,
+        plan=dataclasses.replace(specs.plan, seed=seed),
+        fit=dataclasses.replace(fit, seed=seed),
+    )
+
+
+def _merged(
+    spec: Any,
+    names: tuple[str, ...],
+    stored: dict[str, Any],
+    given: frozenset[str],
+    where: Path,
+    kind: str = "TRISTIM_SETUP",
+) -> Any:
+    types = {f.name: str(f.type) for f in dataclasses.fields(spec)}
+    values: dict[str, Any] = {}
+    for name in names:
+        if name not in stored:
+            continue
+        value = _checked(name, stored[name], types[name], where, kind)
+        asked = getattr(spec, name)
+        if name in given and asked != value:
+            flag = flag_of(name)
+            raise CalibError(
+                f"{where} was measured with {flag} {_shown(value)}, but the command line "
+                f"says {flag} {_shown(asked)}: leave {flag} out to resume the run as it "
+                "began, or start a new run"
+            )
+        values[name] = value
+    return dataclasses.replace(spec, **values)
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, tuple):
+        return ",".join(str(v) for v in value)
+    return str(value)
+
+
+def _checked(name: str, value: Any, annotation: str, where: Path, kind: str) -> Any:
+    """Return ``value`` if it fits the field's annotation, else raise a one-line error."""
+    parts = [p.strip() for p in annotation.split("|")]
+    if value is None and "None" in parts:
+        return value
+    for part in parts:
+        if isinstance(value, bool) != (part == "bool"):
+            continue
+        if part == "float" and isinstance(value, int | float):
+            return float(value)
+        if part in ("str", "int", "bool") and type(value).__name__ == part:
+            return value
+        text_tuple = isinstance(value, tuple) and all(isinstance(v, str) for v in value)
+        if part.startswith("tuple[str") and text_tuple:
+            return value
+    raise CalibError(
+        f"{where}: {kind} {name} is {json.dumps(value)}, not a {annotation.replace(' ', '')}"
+    )
 
 
 def _timing_of(setup: dict[str, Any], path: Path) -> Timing:

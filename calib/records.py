@@ -18,6 +18,7 @@ if TYPE_CHECKING:
     from calib.adaptive import AdaptiveResult
     from calib.model.base import DisplayModel
     from calib.patches import Plan
+    from calib.specs import FitSpec
     from calib.timing.settle import SettleModel
     from profiles.icc.profile import ICCProfile
 
@@ -57,6 +58,8 @@ class Measurements:
     from_journal: int
     measuring_time_s: float
     adaptive: AdaptiveResult | None = None
+    #: The fit options the run was measured for (a resumed run's are its journal's).
+    fit: FitSpec | None = None
 
 
 @dataclass(frozen=True)

@@ -18,13 +18,10 @@ stage that measures it (:class:`calib.records.Timing`), not stored here.
 from __future__ import annotations
 
 import dataclasses
-import json
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-from calib.errors import CalibError
 
 __all__ = [
     "ADAPTIVE_BUDGET",
@@ -34,6 +31,7 @@ __all__ = [
     "JournalSpec",
     "PlanChoice",
     "RunSpecs",
+    "flag_of",
     "readable",
     "run_specs",
     "specs_from_options",
@@ -211,61 +209,24 @@ class RunSpecs:
     journal: JournalSpec = field(default_factory=JournalSpec)
     plan: PlanChoice = field(default_factory=PlanChoice)
     fit: FitSpec = field(default_factory=FitSpec)
-
-    def with_setup(self, setup: Mapping[str, Any], where: object) -> RunSpecs:
-        """Return the specs a resumed run uses: the journal's devices and seed.
-
-        ``setup`` is the journal's TRISTIM_SETUP; only :data:`SETUP_FIELDS` are taken, each
-        checked against the type of its field (``where`` names the journal in errors).
-        """
-        values: dict[str, Any] = {}
-        types = {f.name: f.type for f in dataclasses.fields(DeviceSpec)}
-        for name in SETUP_FIELDS:
-            if name in setup:
-                values[name] = _checked(name, setup[name], str(types[name]), where)
-        devices = dataclasses.replace(self.devices, **values)
-        seed = devices.seed
-        return dataclasses.replace(
-            self,
-            devices=devices,
-            plan=dataclasses.replace(self.plan, seed=seed),
-            fit=dataclasses.replace(self.fit, seed=seed),
-        )
-
-
-def _checked(name: str, value: Any, annotation: str, where: object) -> Any:
-    """Return ``value`` if it fits the field's annotation, else raise a one-line error."""
-    kinds: dict[str, tuple[type, ...]] = {
-        "str": (str,),
-        "int": (int,),
-        "float": (int, float),
-        "bool": (bool,),
-    }
-    parts = [p.strip() for p in annotation.split("|")]
-    if value is None and "None" in parts:
-        return value
-    for part in parts:
-        if isinstance(value, bool) != (part == "bool"):
-            continue
-        if part == "float" and isinstance(value, int | float):
-            return float(value)
-        if isinstance(value, kinds.get(part, ())):
-            return value
-    raise CalibError(
-        f"{where}: TRISTIM_SETUP {name} is {json.dumps(value)}, not a {annotation.replace(' ', '')}"
-    )
+    #: The fields whose options were given on the command line (not defaults): a resume
+    #: refuses one that conflicts with the journal's (:func:`calib.journal.resumed_specs`).
+    given: frozenset[str] = frozenset()
 
 
 #: Which option goes to which spec (the option's name is the field's, but for these).
 _RENAMED = {"sim_stop_after": "stop_after", "sim_stop_kind": "stop_kind"}
 
 
-def specs_from_options(options: Mapping[str, Any], **overrides: Any) -> RunSpecs:
+def specs_from_options(
+    options: Mapping[str, Any], *, given: Iterable[str] = (), **overrides: Any
+) -> RunSpecs:
     """Build the run's specs from option names (click's), field by field.
 
     Every name must belong to a spec (or be one the command handles itself and left out);
     an unknown name raises :class:`TypeError`, as a mistyped keyword argument does. A
-    name several specs share (``seed``) goes to each of them.
+    name several specs share (``seed``) goes to each of them. ``given`` names the options
+    the user gave (click's parameter source is the command line).
 
     >>> specs = specs_from_options({"preset": "woled", "accuracy": 0.5, "seed": 3})
     >>> specs.devices.preset, specs.plan.adaptive, specs.fit.seed
@@ -293,7 +254,28 @@ def specs_from_options(options: Mapping[str, Any], **overrides: Any) -> RunSpecs
         journal=JournalSpec(**values["journal"]),
         plan=PlanChoice(**values["plan"]),
         fit=FitSpec(**values["fit"]),
+        given=frozenset(_RENAMED.get(name, name) for name in given),
     )
+
+
+#: The command-line flag of a spec field, where it is not ``--`` + the name with dashes.
+FLAGS = {
+    "preset": "--display",
+    "window_percent": "--patch-size",
+    "generator_timeout_s": "--generator-timeout",
+    "references": "--vs",
+    "settle_time_s": "--settle",
+    "time_budget_s": "--time-budget",
+}
+
+
+def flag_of(name: str) -> str:
+    """Return the command-line flag that sets the spec field ``name``.
+
+    >>> flag_of("preset"), flag_of("icc_version")
+    ('--display', '--icc-version')
+    """
+    return FLAGS.get(name, "--" + name.replace("_", "-"))
 
 
 def run_specs(**options: Any) -> RunSpecs:

@@ -17,6 +17,7 @@ import click
 from calib.commands.options import (
     click_progress,
     device_options,
+    given_options,
     icc_version_option,
     json_option,
     model_option,
@@ -65,7 +66,7 @@ def command(as_json: bool, dry_run: bool, **options: Any) -> None:
 
     options["references"] = references_from(options["references"])
     options["icc_version"] = int(options["icc_version"])
-    specs = specs_from_options(options)
+    specs = specs_from_options(options, given=given_options())
     if dry_run:
         from calib.dry_run import dry_run_lines
 

@@ -10,7 +10,13 @@ from typing import Any
 import click
 
 from calib.commands.calibrate import interrupted
-from calib.commands.options import click_progress, device_options, plan_options, terminal_prompt
+from calib.commands.options import (
+    click_progress,
+    device_options,
+    given_options,
+    plan_options,
+    terminal_prompt,
+)
 
 
 @click.command("measure")
@@ -45,7 +51,9 @@ def command(
         options["accuracy"] is not None or options["time_budget_s"] is not None
     ):
         raise click.UsageError("--accuracy and --time-budget measure adaptively: not with a CHART")
-    specs = specs_from_options(options, output=output, chart=chart, command="measure")
+    specs = specs_from_options(
+        options, given=given_options(), output=output, chart=chart, command="measure"
+    )
     if dry_run:
         from calib.dry_run import dry_run_lines
 

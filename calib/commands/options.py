@@ -34,6 +34,7 @@ __all__ = [
     "SIM_PRESETS",
     "click_progress",
     "device_options",
+    "given_options",
     "icc_version_option",
     "json_option",
     "model_option",
@@ -319,6 +320,16 @@ def plan_options(function: F) -> F:
                 help="Print the plan and the estimated measuring time, and measure nothing.",
             ),
         ],
+    )
+
+
+def given_options() -> frozenset[str]:
+    """Return the names of the running command's options given on its command line."""
+    context = click.get_current_context()
+    return frozenset(
+        name
+        for name in context.params
+        if context.get_parameter_source(name) is click.core.ParameterSource.COMMANDLINE
     )
 
 

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from calib.colorimetry import D50_XYZ
 from calib.gamut.cielab import f, f_inverse
+from calib.gamut.limits import GamutLimitError
 from calib.gamut.volume import polytope_halfspaces
 
 if TYPE_CHECKING:
@@ -28,6 +29,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "COLUMN_STEP_LAB",
+    "MAX_COLUMN_CANDIDATES",
     "POINTS_PER_EDGE",
     "cube_surface_mesh",
     "volume_Lab_mesh",
@@ -38,6 +40,10 @@ __all__ = [
 POINTS_PER_EDGE = 129
 #: Default (L*, a*) grid step of the mesh method's coverage integral.
 COLUMN_STEP_LAB = 0.5
+#: Most (triangle, column) pairs the coverage integral tries (a display needs ~10⁵).
+MAX_COLUMN_CANDIDATES = 20_000_000
+#: Pairs tried at once (memory: ~200 bytes each).
+_CANDIDATES_PER_CHUNK = 1_000_000
 
 # Irrational offsets keep grid lines off mesh vertices and edges.
 _GRID_OFFSET = (0.5 + 0.0518309886, 0.5 + 0.0772156649)
@@ -123,16 +129,57 @@ def _column_crossings(
     origin: tuple[float, float],
     step: float,
 ) -> _Crossings:
-    """Find each crossing of an outward mesh by the grid's lines of constant (L*, a*)."""
-    L, a, b = vertices[:, 0], vertices[:, 1], vertices[:, 2]
+    """Find each crossing of an outward mesh by the grid's lines of constant (L*, a*).
+
+    Each triangle is tried against the columns of its bounding box, a bounded number
+    of (triangle, column) pairs at a time.
+
+    Raises
+    ------
+    GamutLimitError
+        More than :data:`MAX_COLUMN_CANDIDATES` pairs to try (a mesh no display has).
+    """
+    L, a = vertices[:, 0], vertices[:, 1]
     grid_L = (L[faces] - origin[0]) / step - _GRID_OFFSET[0]
     grid_a = (a[faces] - origin[1]) / step - _GRID_OFFSET[1]
     i_low, i_high = np.ceil(grid_L.min(1)).astype(np.intp), np.floor(grid_L.max(1)).astype(np.intp)
     j_low, j_high = np.ceil(grid_a.min(1)).astype(np.intp), np.floor(grid_a.max(1)).astype(np.intp)
     n_i, n_j = np.maximum(i_high - i_low + 1, 0), np.maximum(j_high - j_low + 1, 0)
     counts = n_i * n_j
+    total = int(counts.sum())
+    if total > MAX_COLUMN_CANDIDATES:
+        raise GamutLimitError(
+            f"the gamut surface's {len(faces)} triangles span {total} (L*, a*) columns, "
+            f"more than the {MAX_COLUMN_CANDIDATES} a display's surface needs"
+        )
+    grid = (grid_L, grid_a, vertices[:, 2][faces], i_low, j_low, n_j, counts)
+    pieces = [
+        _crossings_of(*(part[chunk] for part in grid))
+        for chunk in _chunks(counts, _CANDIDATES_PER_CHUNK)
+    ]
+    return _Crossings(*(np.concatenate(parts) for parts in zip(*pieces)))
+
+
+def _chunks(counts: NDArray[np.intp], size: int) -> list[slice]:
+    """Split triangles into runs of about ``size`` (triangle, column) pairs each."""
+    ends = np.cumsum(counts)
+    cuts = np.searchsorted(ends, np.arange(size, int(ends[-1]) if len(ends) else 0, size))
+    bounds = np.unique(np.r_[0, cuts, len(counts)])
+    return [slice(int(lo), int(hi)) for lo, hi in zip(bounds[:-1], bounds[1:])] or [slice(0, 0)]
+
+
+def _crossings_of(
+    grid_L: NDArray[np.float64],
+    grid_a: NDArray[np.float64],
+    b_corners: NDArray[np.float64],
+    i_low: NDArray[np.intp],
+    j_low: NDArray[np.intp],
+    n_j: NDArray[np.intp],
+    counts: NDArray[np.intp],
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
+    """Crossings of some triangles (grid coordinates of their corners, their b*)."""
     # Candidate (triangle, column) pairs from each triangle's bounding box.
-    triangle = np.repeat(np.arange(len(faces)), counts)
+    triangle = np.repeat(np.arange(len(counts)), counts)
     rank = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
     i = i_low[triangle] + rank // n_j[triangle]
     j = j_low[triangle] + rank % n_j[triangle]
@@ -146,13 +193,13 @@ def _column_crossings(
         hit = (det != 0) & (w0 >= 0) & (w1 >= 0) & (w2 >= 0)
     triangle = triangle[hit]
     b_hit = (
-        b[faces[triangle, 0]] * w0[hit]
-        + b[faces[triangle, 1]] * w1[hit]
-        + b[faces[triangle, 2]] * w2[hit]
+        b_corners[triangle, 0] * w0[hit]
+        + b_corners[triangle, 1] * w1[hit]
+        + b_corners[triangle, 2] * w2[hit]
     )
     # (L, a, b) is right-handed: a positive projected area means the outward
     # normal points to +b, so moving up in b the line leaves the mesh there.
-    return _Crossings(i[hit], j[hit], b_hit, -np.sign(det[hit]))
+    return i[hit], j[hit], b_hit, -np.sign(det[hit])
 
 
 def _inside_intervals(

@@ -37,6 +37,14 @@ from numpy.typing import NDArray
 from calib.colorimetry import D50_XYZ
 from calib.errors import CalibError
 from calib.gamut.coverage import triangle_coverage
+from calib.gamut.limits import (
+    GamutLimitError,
+    check_colorants,
+    check_curves,
+    check_Lab_surface,
+    check_report_sense,
+    read_checked_profile,
+)
 from calib.gamut.mesh import (
     POINTS_PER_EDGE,
     cube_surface_mesh,
@@ -67,11 +75,17 @@ _PathOrBytes: TypeAlias = str | os.PathLike[str] | bytes
 # --------------------------------------------------------------------------- the display
 
 
+def _name(profile_path_or_bytes: _PathOrBytes) -> str:
+    is_bytes = isinstance(profile_path_or_bytes, bytes | bytearray)
+    return "<bytes>" if is_bytes else str(profile_path_or_bytes)
+
+
 def _open(profile_path_or_bytes: _PathOrBytes) -> Profile:
+    """Open the profile with LittleCMS once our own reader has accepted it."""
     from profiles.lcms import LittleCMSNotFoundError, open_profile
 
-    is_bytes = isinstance(profile_path_or_bytes, bytes | bytearray)
-    name = "<bytes>" if is_bytes else str(profile_path_or_bytes)
+    name = _name(profile_path_or_bytes)
+    icc = read_checked_profile(profile_path_or_bytes, name)
     try:
         profile = open_profile(profile_path_or_bytes)
     except LittleCMSNotFoundError as exc:
@@ -82,6 +96,12 @@ def _open(profile_path_or_bytes: _PathOrBytes) -> Profile:
         kind = f"colour space {profile.colour_space.strip()!r}, class {profile.device_class!r}"
         profile.close()
         raise CalibError(f"{name}: not an RGB display profile ({kind})")
+    if not _uses_lut(profile) and profile.is_matrix_shaper:
+        try:
+            check_curves(icc, name)
+        except CalibError:
+            profile.close()
+            raise
     return profile
 
 
@@ -142,6 +162,7 @@ def _display_chromaticities(profile: Profile) -> _Chromaticities:
         XYZ = transform_RGB_to_XYZ(profile, np.vstack([np.zeros(3), np.eye(3)]))
         colorants = (XYZ[1:] - XYZ[0]).T
         source = "A2B primaries minus black"
+    check_colorants(colorants, profile.name, source)
     to_absolute = _adaptation_to_absolute(profile)
     primaries_XYZ = (to_absolute @ colorants).T
     white_XYZ = to_absolute @ D50_XYZ
@@ -191,8 +212,7 @@ def _measure_display(
             return _DisplayGamut(description, method, volume, chromaticities, display_XYZ)
         RGB, triangles = cube_surface_mesh(points_per_edge)
         mesh = (transform_RGB_to_Lab(profile, RGB), triangles)
-        if not np.all(np.isfinite(mesh[0])):
-            raise CalibError(f"{profile.name}: LittleCMS gives non-finite L*a*b* on the cube")
+        check_Lab_surface(mesh[0], profile.name)
         volume = abs(volume_Lab_mesh(*mesh))
         return _DisplayGamut(description, method, volume, chromaticities, mesh)
 
@@ -279,10 +299,14 @@ def gamut_report(
     names = parse_references(references)
     if method is not None and method not in GAMUT_METHODS:
         raise CalibError(f"unknown gamut method {method!r}; valid: {', '.join(GAMUT_METHODS)}")
-    display = _measure_display(profile_path_or_bytes, method, points_per_edge, rtol)
-    rows = [_reference_row(name, display, rtol) for name in names]
+    label = _name(profile_path_or_bytes)
+    try:
+        display = _measure_display(profile_path_or_bytes, method, points_per_edge, rtol)
+        rows = [_reference_row(name, display, rtol) for name in names]
+    except GamutLimitError as exc:
+        raise CalibError(f"{label}: {exc}") from None
     primaries = display.chromaticities.primaries_xy
-    return {
+    report = {
         "profile": None
         if isinstance(profile_path_or_bytes, bytes | bytearray)
         else str(profile_path_or_bytes),
@@ -299,6 +323,9 @@ def gamut_report(
         "primaries_source": display.chromaticities.source,
         "references": rows,
     }
+    volumes = (_reference_volume("srgb", rtol), _reference_volume("rec2020", rtol))
+    check_report_sense(report, label, *volumes)
+    return report
 
 
 def _group_thousands(value: float) -> str:

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from calib.colorimetry import D50_XYZ
 from calib.gamut.cielab import EPSILON, LAB_JACOBIAN, f, f_prime
+from calib.gamut.limits import GamutLimitError
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -38,6 +39,10 @@ __all__ = [
 RTOL_EXACT = 1e-9
 
 _MAX_LEVELS = 16
+#: Work budget of one integral: triangles refined at one level, and in all (a display
+#: gamut needs a few thousand, and some 10⁵ in all; memory is ~4 kB per triangle).
+_MAX_TRIANGLES_PER_LEVEL = 50_000
+_MAX_TRIANGLES = 2_000_000
 
 
 def _triangle_rule(order: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -111,9 +116,16 @@ def _integrate_flux(triangles: NDArray[np.float64], rtol: float) -> tuple[float,
     )
     area_total = max(float(area.sum()), 1e-300)
     value = error = 0.0
+    refined = 0
     for level in range(_MAX_LEVELS + 1):
         if len(triangles) == 0:
             break
+        refined += len(triangles)
+        if len(triangles) > _MAX_TRIANGLES_PER_LEVEL or refined > _MAX_TRIANGLES:
+            raise GamutLimitError(
+                f"the L*a*b* volume integral does not converge within its budget "
+                f"({refined} triangles refined, {len(triangles)} at level {level})"
+            )
         children = _split4(triangles)
         children_flux = _flux_triangles(children).reshape(-1, 4)
         fine = children_flux.sum(axis=1)
@@ -224,7 +236,10 @@ def _intersection_vertices(
     from scipy.optimize import linprog
     from scipy.spatial import HalfspaceIntersection, QhullError
 
-    halfspaces = np.vstack([polytope_halfspaces(first_XYZ), polytope_halfspaces(second_XYZ)])
+    try:
+        halfspaces = np.vstack([polytope_halfspaces(first_XYZ), polytope_halfspaces(second_XYZ)])
+    except QhullError:  # a flat polytope: no intersection volume
+        return None
     normals, offsets = halfspaces[:, :3], halfspaces[:, 3]
     norms = np.linalg.norm(normals, axis=1)
     # Chebyshev centre: the deepest interior point, by linear programming.

@@ -1,0 +1,59 @@
+"""A resumed run is the run that began: its options come back from the journal."""
+
+from __future__ import annotations
+
+import json
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+from profiles.icc import read_profile
+from tests.helpers import run_calib
+
+FAST = ("--patches", "8", "--verify", "4", "--settle", "0.1")
+
+
+def interrupted_run(tmp_path: Path, *options: str, kind: str = "interrupt") -> list[str]:
+    """Start a run that stops after 12 readings; return the resume command it prints."""
+    result = run_calib(
+        "calibrate", "-o", "h.icc", *FAST, *options,
+        "--sim-stop-after", "12", "--sim-stop-kind", kind, cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode in (1, 130), result.stderr
+    hint = re.search(r"Resume with: calib (.*)$", result.stderr.strip())
+    assert hint, result.stderr
+    return shlex.split(hint.group(1))
+
+
+@pytest.mark.parametrize("kind", ["interrupt", "unplug"])
+def test_the_resume_hint_resumes_into_exactly_the_run_that_began(tmp_path: Path, kind) -> None:
+    hint = interrupted_run(
+        tmp_path, "--icc-version", "4", "--model", "matrix-gamma", "--vs", "srgb,rec2020",
+        "--description", "bench left", kind=kind,
+    )  # fmt: skip
+    result = run_calib(*hint, "--json", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["model_requested"] == report["model"] == "matrix-gamma"
+    assert report["patches"]["from_journal"] == 12
+    assert [row["name"] for row in report["gamut"]["references"]] == ["srgb", "rec2020"]
+    profile = read_profile(tmp_path / "h.icc")
+    assert profile.version[0] == 4 and profile.description == "bench left"
+
+
+def test_an_option_that_conflicts_with_the_journal_names_both_values(tmp_path: Path) -> None:
+    hint = interrupted_run(tmp_path, "--model", "matrix-gamma", "--display", "wide")
+    for extra, message in [
+        (("--model", "lut"), "--model matrix-gamma, but the command line says --model lut"),
+        (("--display", "ips"), "--display wide, but the command line says --display ips"),
+    ]:
+        result = run_calib(*hint, *extra, cwd=tmp_path)
+        assert result.returncode == 1
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and message in lines[0] and "h.journal.ti3" in lines[0]
+    # The same value again is no conflict.
+    result = run_calib(*hint, "--model", "matrix-gamma", "--json", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["model"] == "matrix-gamma"
