@@ -21,9 +21,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.devices import Devices, open_devices
+from calib.errors import CalibError
 from calib.journal import (
     check_journal_matches,
     create_journal,
+    finishing_hint,
     fit_json,
     journalled,
     read_resume_state,
@@ -58,6 +60,8 @@ def measure(
     against a served simulator); given devices are driven with ``--settle`` (or the
     journal's timing), without a latency measurement.
     """
+    if specs.journal.resume is not None and _finished(specs.journal.resume):
+        return _from_finished_journal(specs)
     with contextlib.ExitStack() as cleanup:  # until measuring takes over the closing
         journal = _locked_for_resume(specs)
         if journal is not None:
@@ -120,6 +124,54 @@ def _new_journal(start: _Start, devices: Devices, timing: Timing) -> Ti3Journal:
         keywords["TRISTIM_ADAPTIVE"] = start.adaptive.to_json()
     meter = devices.meter.identity
     return create_journal(start.specs.journal, instrument=meter, keywords=keywords)
+
+
+def _finished(journal: Path) -> bool:
+    from profiles.argyll import read_ti3
+
+    return read_ti3(journal, allow_incomplete=True).complete
+
+
+def _from_finished_journal(specs: RunSpecs) -> Measurements:
+    """Take every reading from a finished journal (a run that stopped after measuring:
+    a full disk, a kill during the fit): nothing is opened or measured."""
+    from calib.adaptive import replay_adaptive
+
+    path = specs.journal.path
+    start = _starting_point(specs)
+    plan, done = start.plan, start.done
+    if start.adaptive is not None:
+        name = str(path)
+        result = replay_adaptive(
+            start.adaptive, done, model=start.specs.fit.model, journal_name=name
+        )
+        plan = Plan(plan.spec, result.RGB, result.roles)
+        XYZ = result.XYZ_cd_m2
+    else:
+        missing = [i for i in plan.sample_ids if i not in done]
+        if missing:
+            raise CalibError(f"{path}: the finished journal lacks patches {', '.join(missing[:5])}")
+        XYZ = np.array([done[i].reading.XYZ_cd_m2 for i in plan.sample_ids])
+        result = None
+    log.info("%s holds every reading: nothing to measure", path)
+    return Measurements(
+        plan=plan,
+        XYZ_cd_m2=XYZ,
+        instrument=_instrument_of(path),
+        journal=path,
+        measured=0,
+        from_journal=len(plan),
+        measuring_time_s=0.0,
+        adaptive=result,
+        fit=start.specs.fit,
+    )
+
+
+def _instrument_of(journal: Path) -> str:
+    from profiles.argyll import read_ti3
+
+    keywords = read_ti3(journal).keywords
+    return str(keywords.get("TARGET_INSTRUMENT", keywords.get("INSTRUMENT", "journal")))
 
 
 def _locked_for_resume(specs: RunSpecs) -> Ti3Journal | None:
@@ -283,15 +335,23 @@ def run_calibration(
     progress: Progress | None = None,
     ask: Callable[[str], None] | None = None,
 ) -> CalibrationReport:
-    """Run a whole calibration, write the profile and the ``.ti3``, return the report."""
+    """Run a whole calibration, write the profile and the ``.ti3``, return the report.
+
+    A failure after the measurement (a full disk, a folder that cannot be written) says
+    how to finish from the journal, which holds every reading by then.
+    """
+    taken = measure(specs, devices=devices, progress=progress, ask=ask)
+    with finishing_hint(specs.journal):
+        return _profiled(taken, taken.fit or specs.fit, specs.journal.output)
+
+
+def _profiled(taken: Measurements, fit: FitSpec, output: Path) -> CalibrationReport:
+    """Write the ``.ti3``, fit, write the profile: what follows the measurement."""
     from calib.fit import fit_readings
     from profiles.argyll import write_ti3
 
-    taken = measure(specs, devices=devices, progress=progress, ask=ask)
-    fit = taken.fit or specs.fit
     plan, XYZ = taken.plan, taken.XYZ_cd_m2
     fit_mask, verify_mask = plan.mask("fit"), plan.mask("verify")
-    output = specs.journal.output
     measurements = output.with_suffix(".ti3")
     write_ti3(
         measurements,
@@ -336,7 +396,6 @@ def profile_file(measurements: Path, output: Path, fit: FitSpec) -> CalibrationR
     that ``profcheck`` and our figures agree; the held-out figures are k-fold
     cross-validated.
     """
-    from calib.errors import CalibError
     from calib.fit import file_scale_readings, fit_readings
     from profiles.argyll import read_ti3
 

@@ -5,6 +5,8 @@ Every function calls colour-science in its default "Reference" scale.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -17,6 +19,7 @@ __all__ = [
     "XYZ_to_Lab_relative",
     "delta_E2000",
     "delta_E_statistics",
+    "xy_outside_locus",
     "xy_from_XYZ",
 ]
 
@@ -85,6 +88,41 @@ def xy_from_XYZ(XYZ: ArrayLike) -> NDArray[np.float64]:
     with np.errstate(divide="ignore", invalid="ignore"):
         xy = XYZ[..., :2] / total
     return np.where(np.isfinite(xy), xy, np.nan)
+
+
+@functools.lru_cache(maxsize=1)
+def _locus_facets() -> NDArray[np.float64]:
+    """Return the facets (a, b, c) of the spectral locus's convex hull in CIE 1931 xy.
+
+    The locus of colour's CIE 1931 2° observer, 360-830 nm, closed by the purple line;
+    (a, b) is each facet's outward unit normal, so a·x + b·y + c is the distance
+    outside it.
+    """
+    import colour
+    from scipy.spatial import ConvexHull
+
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
+    locus = np.asarray(colour.XYZ_to_xy(cmfs.values), dtype=np.float64)
+    facets = ConvexHull(locus).equations
+    facets.setflags(write=False)
+    return facets
+
+
+def xy_outside_locus(xy: ArrayLike) -> NDArray[np.float64]:
+    """Return how far CIE 1931 chromaticities (..., 2) lie outside the spectral locus.
+
+    The distance in xy to the locus closed by the purple line (to its convex hull,
+    which it nearly is); 0 on or inside it, where every real light falls. NaN stays NaN.
+
+    Examples
+    --------
+    >>> xy_outside_locus([[0.3127, 0.3290], [0.03, 0.06]]).round(3)  # D65; no light at all
+    array([0.   , 0.084])
+    """
+    xy = np.asarray(xy, dtype=float)
+    facets = _locus_facets()
+    distances = xy @ facets[:, :2].T + facets[:, 2]
+    return np.maximum(np.max(distances, axis=-1), 0.0)
 
 
 def CCT_K(XYZ: ArrayLike) -> float:

@@ -18,7 +18,7 @@ from calib.colorimetry import delta_E_statistics
 from calib.errors import CalibError
 from calib.model import MODEL_CHOICES, FitWarning, fit_display_model
 from calib.model.checks import check_readings
-from calib.model.readings import reference_white
+from calib.model.readings import reference_white, validate_readings
 from calib.records import FitResult
 from calib.report import display_report
 from calib.verify import (
@@ -55,11 +55,20 @@ def fit_readings(
     relative to (the brightest white patch by default). With ``description``
     the ICC profile is built too, and the self-fit and verification figures
     are those of the profile as encoded.
+
+    Raises
+    ------
+    CalibError
+        For an unknown ``model``, readings refused before any fit
+        (:func:`~calib.model.readings.validate_readings`: no white patch, a white
+        without luminance, darker than black or outside the spectral locus, a
+        primary likewise, NaN or inf), or a fit that fails.
     """
     if model not in MODEL_CHOICES:
         raise CalibError(f"unknown model {model!r}: choose one of {', '.join(MODEL_CHOICES)}")
     RGB = np.asarray(RGB, dtype=float)
     XYZ_cd_m2 = np.asarray(XYZ_cd_m2, dtype=float)
+    validate_readings(RGB, XYZ_cd_m2, white_XYZ_cd_m2=white_XYZ_cd_m2)
     with warnings.catch_warnings(record=True) as checked:
         warnings.simplefilter("always", FitWarning)
         check_readings(RGB, XYZ_cd_m2)

@@ -38,6 +38,7 @@ __all__ = [
     "ResumeState",
     "check_journal_matches",
     "create_journal",
+    "finishing_hint",
     "fit_json",
     "journalled",
     "read_resume_state",
@@ -270,6 +271,22 @@ def _make_room(spec: JournalSpec) -> None:
             f"{path} -o {spec.output}, or remove it (or name another with --journal)"
         )
     path.unlink()
+
+
+@contextlib.contextmanager
+def finishing_hint(spec: JournalSpec) -> Iterator[None]:
+    """Turn an :class:`OSError` after the measurement into the command that finishes the job.
+
+    The journal is finished by then, so ``--resume`` of it fits and writes without
+    measuring again.
+    """
+    try:
+        yield
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename and str(exc.filename) not in str(exc) else ""
+        raise CalibError(
+            f"{where}{exc}; every reading is in {spec.path}. Finish with: {spec.resume_hint()}"
+        ) from exc
 
 
 @contextlib.contextmanager

@@ -7,7 +7,7 @@
 
 from calib.adaptive.algorithm import LUT_MIN_PATCHES, MATRIX_MODELS, measure_adaptively
 from calib.adaptive.check import ReadingCheck
-from calib.adaptive.recorder import SUSPECT_SUFFIX, AdaptiveRecorder, run_adaptive
+from calib.adaptive.recorder import SUSPECT_SUFFIX, AdaptiveRecorder, replay_adaptive, run_adaptive
 from calib.adaptive.spec import (
     AdaptiveResult,
     AdaptiveSpec,
@@ -27,6 +27,7 @@ __all__ = [
     "MeasureFunction",
     "ReadingCheck",
     "measure_adaptively",
+    "replay_adaptive",
     "run_adaptive",
     "start_set",
 ]

@@ -23,7 +23,7 @@ from calib.adaptive.spec import AdaptiveResult, AdaptiveSpec
 from calib.errors import CalibError
 from calib.sequence import MeasuredPatch, Runner
 
-__all__ = ["SUSPECT_SUFFIX", "AdaptiveRecorder", "run_adaptive"]
+__all__ = ["SUSPECT_SUFFIX", "AdaptiveRecorder", "replay_adaptive", "run_adaptive"]
 
 log = logging.getLogger(__name__)
 
@@ -123,3 +123,37 @@ def run_adaptive(
     )
     result.rereads = recorder.rereads
     return result, recorder
+
+
+def replay_adaptive(
+    spec: AdaptiveSpec, done: dict[str, MeasuredPatch], *, model: str, journal_name: str
+) -> AdaptiveResult:
+    """Run the adaptive algorithm against a finished journal alone (nothing is measured).
+
+    The choices depend only on the readings, so the replay asks for the patches the run
+    measured, in the same order. A patch the journal does not hold (a time-budget run,
+    whose replay cannot know the time each reading took) is an error naming it.
+    """
+    kept = {k: v for k, v in done.items() if not k.endswith(SUSPECT_SUFFIX)}
+    count = 0
+
+    def lookup(RGB: NDArray[np.float64], role: str) -> NDArray[np.float64]:
+        nonlocal count
+        XYZ = np.empty((len(RGB), 3))
+        for i, rgb in enumerate(np.asarray(RGB, dtype=np.float64)):
+            count += 1
+            patch = kept.get(str(count))
+            if patch is None or not np.allclose(patch.RGB, rgb, atol=1e-4):
+                raise CalibError(
+                    f"{journal_name}: the finished journal does not hold patch {count} "
+                    f"(RGB {tuple(round(float(v), 4) for v in rgb)}) as the adaptive run asks "
+                    "for it; start a new run"
+                )
+            XYZ[i] = patch.reading.XYZ_cd_m2
+        return XYZ
+
+    result = measure_adaptively(
+        spec, lookup, elapsed_s=lambda: 0.0, check=ReadingCheck(), model=model
+    )
+    result.rereads = sum(1 for k in done if k.endswith(SUSPECT_SUFFIX))
+    return result

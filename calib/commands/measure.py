@@ -67,14 +67,17 @@ def command(
         result = measure(specs, progress=progress, ask=terminal_prompt())
     except KeyboardInterrupt:
         interrupted(specs.journal)
-    write_ti3(
-        output,
-        result.plan.RGB,
-        result.XYZ_cd_m2,
-        sample_ids=result.plan.sample_ids,
-        instrument=result.instrument,
-        description="tristim measurements",
-    )
+    from calib.journal import finishing_hint
+
+    with finishing_hint(specs.journal):
+        write_ti3(
+            output,
+            result.plan.RGB,
+            result.XYZ_cd_m2,
+            sample_ids=result.plan.sample_ids,
+            instrument=result.instrument,
+            description="tristim measurements",
+        )
     summary: dict[str, Any] = {
         "measurements": str(output),
         "journal": str(result.journal),

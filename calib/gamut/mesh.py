@@ -42,7 +42,7 @@ POINTS_PER_EDGE = 129
 COLUMN_STEP_LAB = 0.5
 #: Most (triangle, column) pairs the coverage integral tries (a display needs ~10⁵).
 MAX_COLUMN_CANDIDATES = 20_000_000
-#: Pairs tried at once (memory: ~200 bytes each).
+#: (triangle, column) pairs tried at once (memory: ~200 bytes each).
 _CANDIDATES_PER_CHUNK = 1_000_000
 
 # Irrational offsets keep grid lines off mesh vertices and edges.
@@ -123,6 +123,20 @@ class _Crossings:
     winding_step: NDArray[np.float64]
 
 
+@dataclass(frozen=True)
+class _Boxes:
+    """Triangles in grid coordinates, with the box of grid columns each one spans."""
+
+    grid_L: NDArray[np.float64]
+    grid_a: NDArray[np.float64]
+    b: NDArray[np.float64]
+    i_low: NDArray[np.intp]
+    j_low: NDArray[np.intp]
+    n_j: NDArray[np.intp]
+    #: Cumulative (triangle, column) pair counts: triangle k has pairs ends[k-1] to ends[k].
+    ends: NDArray[np.intp]
+
+
 def _column_crossings(
     vertices: NDArray[np.float64],
     faces: NDArray[np.intp],
@@ -145,45 +159,32 @@ def _column_crossings(
     i_low, i_high = np.ceil(grid_L.min(1)).astype(np.intp), np.floor(grid_L.max(1)).astype(np.intp)
     j_low, j_high = np.ceil(grid_a.min(1)).astype(np.intp), np.floor(grid_a.max(1)).astype(np.intp)
     n_i, n_j = np.maximum(i_high - i_low + 1, 0), np.maximum(j_high - j_low + 1, 0)
-    counts = n_i * n_j
-    total = int(counts.sum())
+    ends = np.cumsum(n_i * n_j)
+    total = int(ends[-1]) if len(ends) else 0
     if total > MAX_COLUMN_CANDIDATES:
         raise GamutLimitError(
             f"the gamut surface's {len(faces)} triangles span {total} (L*, a*) columns, "
             f"more than the {MAX_COLUMN_CANDIDATES} a display's surface needs"
         )
-    grid = (grid_L, grid_a, vertices[:, 2][faces], i_low, j_low, n_j, counts)
+    boxes = _Boxes(grid_L, grid_a, vertices[:, 2][faces], i_low, j_low, n_j, ends)
     pieces = [
-        _crossings_of(*(part[chunk] for part in grid))
-        for chunk in _chunks(counts, _CANDIDATES_PER_CHUNK)
+        _crossings_in(boxes, start, min(start + _CANDIDATES_PER_CHUNK, total))
+        for start in range(0, max(total, 1), _CANDIDATES_PER_CHUNK)
     ]
     return _Crossings(*(np.concatenate(parts) for parts in zip(*pieces)))
 
 
-def _chunks(counts: NDArray[np.intp], size: int) -> list[slice]:
-    """Split triangles into runs of about ``size`` (triangle, column) pairs each."""
-    ends = np.cumsum(counts)
-    cuts = np.searchsorted(ends, np.arange(size, int(ends[-1]) if len(ends) else 0, size))
-    bounds = np.unique(np.r_[0, cuts, len(counts)])
-    return [slice(int(lo), int(hi)) for lo, hi in zip(bounds[:-1], bounds[1:])] or [slice(0, 0)]
-
-
-def _crossings_of(
-    grid_L: NDArray[np.float64],
-    grid_a: NDArray[np.float64],
-    b_corners: NDArray[np.float64],
-    i_low: NDArray[np.intp],
-    j_low: NDArray[np.intp],
-    n_j: NDArray[np.intp],
-    counts: NDArray[np.intp],
+def _crossings_in(
+    boxes: _Boxes, start: int, stop: int
 ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
-    """Crossings of some triangles (grid coordinates of their corners, their b*)."""
-    # Candidate (triangle, column) pairs from each triangle's bounding box.
-    triangle = np.repeat(np.arange(len(counts)), counts)
-    rank = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    i = i_low[triangle] + rank // n_j[triangle]
-    j = j_low[triangle] + rank % n_j[triangle]
-    x, y = grid_L[triangle], grid_a[triangle]
+    """Return ``(i, j, b, winding_step)`` of the crossings among pairs ``start`` to ``stop``."""
+    pair = np.arange(start, stop)
+    triangle = np.searchsorted(boxes.ends, pair, side="right")
+    rank = pair - np.r_[0, boxes.ends[:-1]][triangle]
+    n_j = boxes.n_j[triangle]
+    i = boxes.i_low[triangle] + rank // n_j
+    j = boxes.j_low[triangle] + rank % n_j
+    x, y = boxes.grid_L[triangle], boxes.grid_a[triangle]
     px, py = i.astype(np.float64), j.astype(np.float64)
     det = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -192,11 +193,8 @@ def _crossings_of(
         w0 = 1.0 - w1 - w2
         hit = (det != 0) & (w0 >= 0) & (w1 >= 0) & (w2 >= 0)
     triangle = triangle[hit]
-    b_hit = (
-        b_corners[triangle, 0] * w0[hit]
-        + b_corners[triangle, 1] * w1[hit]
-        + b_corners[triangle, 2] * w2[hit]
-    )
+    b = boxes.b[triangle]
+    b_hit = b[:, 0] * w0[hit] + b[:, 1] * w1[hit] + b[:, 2] * w2[hit]
     # (L, a, b) is right-handed: a positive projected area means the outward
     # normal points to +b, so moving up in b the line leaves the mesh there.
     return i[hit], j[hit], b_hit, -np.sign(det[hit])

@@ -41,8 +41,8 @@ RTOL_EXACT = 1e-9
 _MAX_LEVELS = 16
 #: Work budget of one integral: triangles refined at one level, and in all (a display
 #: gamut needs a few thousand, and some 10⁵ in all; memory is ~4 kB per triangle).
-_MAX_TRIANGLES_PER_LEVEL = 50_000
-_MAX_TRIANGLES = 2_000_000
+_MAX_TRIANGLES_PER_LEVEL = 20_000
+_MAX_TRIANGLES = 1_000_000
 
 
 def _triangle_rule(order: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

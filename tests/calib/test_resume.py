@@ -57,3 +57,33 @@ def test_an_option_that_conflicts_with_the_journal_names_both_values(tmp_path: P
     result = run_calib(*hint, "--model", "matrix-gamma", "--json", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["model"] == "matrix-gamma"
+
+
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_a_failure_after_the_measurement_says_how_to_finish_and_the_hint_does(
+    tmp_path: Path, adaptive: bool
+) -> None:
+    """The outputs cannot be written (here a folder where the .ti3 goes; a full disk or a
+    read-only folder fail the same way): the journal holds every reading by then, and
+    ``--resume`` of it fits and writes without opening a device or measuring again."""
+    (tmp_path / "h.ti3").mkdir()
+    plan = ("--accuracy", "0.5", "--verify", "4") if adaptive else FAST
+    result = run_calib("calibrate", "-o", "h.icc", "--settle", "0.1", *plan, cwd=tmp_path)
+    assert result.returncode == 1
+    errors = [line for line in result.stderr.splitlines() if line.startswith("calib: error:")]
+    assert len(errors) == 1 and "h.ti3" in errors[0], result.stderr
+    assert "Traceback" not in result.stderr
+    hint = re.search(r"Finish with: calib (.*)$", errors[0])
+    assert hint and "every reading is in h.journal.ti3" in errors[0]
+    assert not (tmp_path / "h.icc").exists()
+    (tmp_path / "h.ti3").rmdir()
+    finished = run_calib(*shlex.split(hint.group(1)), "--json", "--meter", "k10", cwd=tmp_path)
+    assert finished.returncode == 1 and "--meter sim, but the command line says --meter k10" in (
+        finished.stderr
+    )  # the journal's devices are kept, and nothing is opened: no port is asked for
+    finished = run_calib(*shlex.split(hint.group(1)), "--json", cwd=tmp_path)
+    assert finished.returncode == 0, finished.stderr
+    report = json.loads(finished.stdout)
+    assert report["patches"]["measured"] == 0 and report["patches"]["from_journal"] > 0
+    assert read_profile(tmp_path / "h.icc").description.startswith("tristim")
+    assert [p.name for p in tmp_path.iterdir() if p.suffix == ".tmp"] == []
