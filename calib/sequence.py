@@ -18,7 +18,7 @@ from calib.errors import CalibError
 from calib.timing.settle import LuminanceGuess, SettleModel
 from drivers.base import Clock, Colorimeter, PatternGenerator, Reading
 
-__all__ = ["MeasuredPatch", "Runner"]
+__all__ = ["MeasuredPatch", "Runner", "UnchangingReadings"]
 
 
 @dataclass(frozen=True)
@@ -29,6 +29,55 @@ class MeasuredPatch:
     sample_id: str
     RGB: NDArray[np.float64]
     reading: Reading
+
+
+class UnchangingReadings:
+    """Stop a run whose readings do not change while its patches do.
+
+    A generator that shows nothing (or stopped showing, or shows to another screen) leaves
+    the meter reading the same light whatever the patch. Each reading is compared with the
+    patches read so far: once patches a luminance guess puts far apart (the Rec. 709 luma
+    of the linearised code values differs by ``min_luma_range`` or more; white and black
+    come first in every plan) have read within ``max_relative_range`` of each other, the
+    run stops before the reading is kept. The same holds over any ``window`` patches in a
+    row, so a generator that freezes later is caught too.
+    """
+
+    def __init__(
+        self, window: int = 12, min_luma_range: float = 0.3, max_relative_range: float = 0.02
+    ) -> None:
+        self.window = window
+        self.min_luma_range = min_luma_range
+        self.max_relative_range = max_relative_range
+        self._luma: list[float] = []
+        self._Y: list[float] = []
+        self._ids: list[str] = []
+
+    def check(self, sample_id: str, RGB: NDArray[np.float64], Y_cd_m2: float) -> None:
+        """Raise :class:`CalibError` if this reading shows that the light stopped changing."""
+        from calib.timing.settle import LUMA_WEIGHTS, linearised
+
+        self._luma.append(float(linearised(np.reshape(RGB, (1, 3)))[0] @ LUMA_WEIGHTS))
+        self._Y.append(float(Y_cd_m2))
+        self._ids.append(sample_id)
+        if len(self._Y) <= self.window:
+            self._raise_if_flat(0)
+        else:
+            self._raise_if_flat(len(self._Y) - self.window)
+
+    def _raise_if_flat(self, start: int) -> None:
+        luma, Y = self._luma[start:], self._Y[start:]
+        if len(Y) < 2 or max(luma) - min(luma) < self.min_luma_range:
+            return
+        if max(Y) - min(Y) > self.max_relative_range * max(abs(max(Y)), 1e-6):
+            return
+        first, last = self._ids[start], self._ids[-1]
+        raise CalibError(
+            f"the readings stopped changing while the patches changed (patches {first} to "
+            f"{last} all read {np.median(Y):.4g} cd/m², though they run from dark to bright): "
+            "is the generator showing the patches on the screen the meter reads? The journal "
+            "holds these suspect readings: remove it and start again"
+        )
 
 
 class Runner:
@@ -75,6 +124,7 @@ class Runner:
         self.on_reading = on_reading
         self.bit_depth = bit_depth
         self.window_percent = window_percent
+        self.unchanging = UnchangingReadings()
 
     def measure_one(self, index: int, sample_id: str, RGB: NDArray[np.float64]) -> MeasuredPatch:
         self.generator.show(
@@ -92,6 +142,7 @@ class Runner:
                 f"{sample_id} (RGB {tuple(round(float(v), 4) for v in RGB)})"
             )
         patch = MeasuredPatch(index, sample_id, np.asarray(RGB, dtype=float), reading)
+        self.unchanging.check(sample_id, patch.RGB, reading.XYZ_cd_m2[1])
         self.note(patch.RGB, reading.XYZ_cd_m2[1])
         if self.on_reading is not None:
             self.on_reading(patch)

@@ -11,7 +11,7 @@ import pytest
 
 from calib.calibrate import run_calibration
 from calib.specs import run_specs
-from drivers.sim import SimulatedDisplay
+from drivers.sim import SimulatedDisplay, make_simulation
 from profiles.argyll import read_ti3
 from tests.helpers import run_calib
 
@@ -177,3 +177,35 @@ def test_a_second_run_replaces_a_finished_journal_but_not_an_interrupted_one(tmp
     assert "Traceback" not in fresh.stderr
     assert "interrupted run" in fresh.stderr and "--resume" in fresh.stderr
     assert len(read_ti3(tmp_path / "b.journal.ti3", allow_incomplete=True).RGB) == 5
+
+
+class ShowsNothing:
+    """A generator that accepts every patch and shows none of them (the display stays put)."""
+
+    def __init__(self, generator, after: int = 0) -> None:
+        self.generator, self.after, self.shown = generator, after, 0
+
+    def show(self, RGB, **options) -> None:
+        self.shown += 1
+        if self.shown <= self.after:
+            self.generator.show(RGB, **options)
+
+    def close(self) -> None:
+        self.generator.close()
+
+
+@pytest.mark.parametrize("after", [0, 30])
+def test_a_run_whose_readings_stop_changing_stops_with_a_clear_error(tmp_path, after) -> None:
+    """A generator that shows nothing (from the start, or from patch 31 on) stops the run
+    instead of building a profile of readings nobody showed."""
+    from calib.devices import Devices
+    from calib.errors import CalibError
+
+    display, meter, generator = make_simulation("ips", seed=4)
+    devices = Devices(ShowsNothing(generator, after=after), meter, display.clock)
+    specs = run_specs(output=tmp_path / "n.icc", settle_time_s=0.1)
+    with pytest.raises(CalibError, match="the readings stopped changing while the patches"):
+        run_calibration(specs, devices=devices)
+    assert not (tmp_path / "n.icc").exists()
+    kept = read_ti3(tmp_path / "n.journal.ti3", allow_incomplete=True)
+    assert len(kept.sample_ids) <= after + 12  # stopped within one window of the freeze

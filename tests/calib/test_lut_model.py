@@ -150,7 +150,7 @@ def test_interface_used_by_the_report_and_the_pipeline(fitted):
     assert isinstance(model.notes, tuple) and model.parameter_count > 48
     fit = {"mean": 0.1, "p95": 0.2, "max": 0.3, "count": len(RGB)}
     report = display_report(model, requested_model="lut", heldout=fit, fit=fit)
-    assert report["model"] == "lut" and report["contrast"] > 100
+    assert report.model == "lut" and report.contrast is not None and report.contrast > 100
 
 
 def test_n_dimensional_and_nan_input(fitted, rng):
