@@ -1,8 +1,8 @@
-"""The CIE 1931 xy chromaticity diagram of a gamut report (matplotlib, optional).
+"""The CIE 1931 xy chromaticity diagram of a gamut report (matplotlib).
 
-matplotlib is the ``plot`` extra; it is imported only when a plot is drawn,
-and through :class:`matplotlib.figure.Figure` with the Agg canvas, so no
-pyplot state or global backend is touched.
+matplotlib is a dependency, imported only when a plot is drawn, and through
+:class:`matplotlib.figure.Figure` with the Agg canvas, so no pyplot state or global
+backend is touched.
 """
 
 from __future__ import annotations
@@ -18,14 +18,22 @@ from calib.errors import CalibError
 
 __all__ = ["plot_gamut_xy", "require_matplotlib"]
 
-_MISSING = "--plot needs matplotlib: pip install 'tristim[plot]'"
+_MISSING = (
+    "--plot needs matplotlib, which tristim depends on but cannot import here: "
+    "pip install matplotlib (or reinstall tristim)"
+)
 _REFERENCE_STYLES = ("--", ":", "-.", (0, (5, 1, 1, 1)), (0, (1, 2)))
 
 
 def require_matplotlib() -> None:
-    """Raise :class:`CalibError` with the install hint if matplotlib is missing."""
+    """Raise :class:`CalibError` with the install hint if matplotlib cannot draw.
+
+    The Agg backend is imported, not only ``matplotlib``: colour-science puts a stand-in
+    into ``sys.modules["matplotlib"]`` when matplotlib is missing, which imports fine and
+    fails at its first submodule ("'matplotlib' is not a package").
+    """
     try:
-        import matplotlib  # noqa: F401
+        import matplotlib.backends.backend_agg  # noqa: F401
     except ImportError:
         raise CalibError(_MISSING) from None
 

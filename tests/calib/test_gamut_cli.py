@@ -88,7 +88,21 @@ def test_plot_without_matplotlib_is_one_line(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
     with pytest.raises(CalibError) as caught:
         plot_gamut_xy({"references": []}, tmp_path / "x.png")
-    assert str(caught.value) == "--plot needs matplotlib: pip install 'tristim[plot]'"
+    assert str(caught.value).startswith("--plot needs matplotlib")
+
+
+def test_plot_with_colour_sciences_matplotlib_stand_in_is_one_line(monkeypatch, tmp_path):
+    """colour-science puts a MagicMock where a missing matplotlib would be."""
+    from unittest import mock
+
+    from calib.errors import CalibError
+    from calib.gamut.plot import plot_gamut_xy
+
+    for name in [n for n in sys.modules if n == "matplotlib" or n.startswith("matplotlib.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "matplotlib", mock.MagicMock())
+    with pytest.raises(CalibError, match="--plot needs matplotlib"):
+        plot_gamut_xy({"references": []}, tmp_path / "x.png")
 
 
 @pytest.mark.parametrize(
