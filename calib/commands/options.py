@@ -25,6 +25,7 @@ from calib.gamut.references import REFERENCE_COLOURSPACES, parse_references
 from calib.model import MODEL_CHOICES
 from drivers.registry import COLORIMETERS
 from drivers.sim.presets import DISPLAY_PRESETS
+from drivers.sim.unplug import STOP_KINDS
 
 __all__ = [
     "METER_NAMES",
@@ -235,7 +236,7 @@ def _run_decorators() -> list[Decorator]:
         click.option("--sim-stop-after", type=int, default=None, hidden=True),
         click.option(
             "--sim-stop-kind",
-            type=click.Choice(["interrupt", "unplug"]),
+            type=click.Choice(STOP_KINDS),
             default="unplug",
             hidden=True,
         ),

@@ -2,24 +2,31 @@
 
 Used by tests and demos of ``calib calibrate --resume``: ``unplug`` raises
 :class:`drivers.base.InstrumentTimeout` as a meter pulled out of its port
-would; ``interrupt`` raises :class:`KeyboardInterrupt` as Ctrl-C would.
+would; ``interrupt`` raises :class:`KeyboardInterrupt` as Ctrl-C would; ``kill`` ends
+the process with SIGKILL, as ``kill -9`` or a power cut would (nothing is cleaned up).
 :class:`GlitchAt` returns a wrong reading now and then (a flash, a bump of the
 meter), which the adaptive run's reading check must catch and re-read.
 """
 
 from __future__ import annotations
 
+import os
+import signal
+
 from drivers.base import Colorimeter, InstrumentTimeout, Reading
 
-__all__ = ["GlitchAt", "StopAfter"]
+__all__ = ["STOP_KINDS", "GlitchAt", "StopAfter"]
+
+#: How :class:`StopAfter` stops: a meter pulled out, Ctrl-C, or the process killed.
+STOP_KINDS = ("unplug", "interrupt", "kill")
 
 
 class StopAfter:
     """Wrap a meter so that reading number ``count + 1`` fails."""
 
     def __init__(self, meter: Colorimeter, count: int, kind: str = "unplug") -> None:
-        if kind not in ("unplug", "interrupt"):
-            raise ValueError(f"unknown stop kind {kind!r}: unplug or interrupt")
+        if kind not in STOP_KINDS:
+            raise ValueError(f"unknown stop kind {kind!r}: {', '.join(STOP_KINDS)}")
         self._meter = meter
         self._left = int(count)
         self._kind = kind
@@ -32,6 +39,8 @@ class StopAfter:
         if self._left <= 0:
             if self._kind == "interrupt":
                 raise KeyboardInterrupt
+            if self._kind == "kill":
+                os.kill(os.getpid(), signal.SIGKILL)
             raise InstrumentTimeout(
                 f"no reply from {self._meter.identity} (simulated unplug after the last reading)"
             )

@@ -87,3 +87,33 @@ def test_a_failure_after_the_measurement_says_how_to_finish_and_the_hint_does(
     assert report["patches"]["measured"] == 0 and report["patches"]["from_journal"] > 0
     assert read_profile(tmp_path / "h.icc").description.startswith("tristim")
     assert [p.name for p in tmp_path.iterdir() if p.suffix == ".tmp"] == []
+
+
+@pytest.mark.parametrize("killed_after", [1, 17, 40, 63, 90])
+def test_a_run_killed_at_any_reading_resumes_with_no_reading_lost_or_doubled(
+    tmp_path: Path, killed_after: int
+) -> None:
+    """SIGKILL (nothing cleaned up: no finish, no lock released) after a reading, then the
+    printed resume command: every patch of the plan is read exactly once, and the readings
+    taken before the kill are kept as they were."""
+    from profiles.argyll import read_ti3
+
+    base = ("calibrate", "-o", "k.icc", "--settle", "0.1", "--seed", "5")
+    killed = run_calib(
+        *base, "--sim-stop-after", str(killed_after), "--sim-stop-kind", "kill", cwd=tmp_path
+    )
+    assert killed.returncode == -9
+    before = read_ti3(tmp_path / "k.journal.ti3", allow_incomplete=True)
+    assert len(before.sample_ids) == killed_after
+    resumed = run_calib(
+        "calibrate", "--resume", "k.journal.ti3", "-o", "k.icc", "--json", cwd=tmp_path
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    report = json.loads(resumed.stdout)
+    assert report["patches"]["from_journal"] == killed_after
+    after = read_ti3(tmp_path / "k.journal.ti3")
+    assert after.complete
+    assert len(after.sample_ids) == len(set(after.sample_ids)) == 95  # the ips plan, once each
+    assert after.sample_ids[:killed_after] == before.sample_ids
+    assert (after.XYZ_cd_m2[:killed_after] == before.XYZ_cd_m2).all()
+    assert read_profile(tmp_path / "k.icc").is_matrix_trc
