@@ -10,6 +10,8 @@ One module per job:
   (the ``"mesh"`` method);
 * :mod:`calib.gamut.coverage`: xy and u′v′ triangle coverage;
 * :mod:`calib.gamut.report`: :func:`gamut_report` and :func:`format_gamut_report`;
+* :mod:`calib.gamut.limits`: what the report accepts (our own ICC reader first, sensible
+  colorants and curves, results within physical sense) and the work budgets;
 * :mod:`calib.gamut.plot`: the CIE 1931 xy diagram (matplotlib, optional).
 
 The names below are imported on first use, so naming the references (the command line's

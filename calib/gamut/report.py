@@ -14,7 +14,8 @@ colorimetric intent. For each reference colourspace the report gives
 Two methods compute the volumes: ``"matrix"``, exact, for matrix/TRC
 profiles (:mod:`calib.gamut.volume`), and ``"mesh"``, for any RGB profile,
 LUT-based ones in particular (:mod:`calib.gamut.mesh`). The profile is read
-through LittleCMS (:mod:`profiles.lcms`).
+through LittleCMS (:mod:`profiles.lcms`), once our own reader and the checks of
+:mod:`calib.gamut.limits` have accepted it.
 
 References
 ----------
@@ -290,7 +291,11 @@ def gamut_report(
     ------
     CalibError
         Unknown reference, unreadable file, not an RGB display profile,
-        ``"matrix"`` asked for a LUT profile, or LittleCMS missing.
+        ``"matrix"`` asked for a LUT profile, or LittleCMS missing; a gamut no
+        display has (colorants, curves or a LUT surface; see
+        :mod:`calib.gamut.limits`), or a result outside physical sense.
+    profiles.icc.ProfileError
+        Our own reader rejects the profile (checked before LittleCMS reads it).
     profiles.lcms.LittleCMSError
         LittleCMS rejects the profile (a :class:`profiles.errors.FileFormatError`).
     """
