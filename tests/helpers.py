@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+from collections.abc import Callable
 
 import pytest
 
@@ -26,8 +27,12 @@ def run_calib(
     cwd: str | os.PathLike[str] | None = None,
     timeout_s: float = CALIB_TIMEOUT_S,
     env: dict[str, str] | None = None,
+    preexec_fn: Callable[[], object] | None = None,
 ) -> subprocess.CompletedProcess[str]:
-    """Run ``python -m calib ARGS`` as a user would (no terminal, no stdin); capture text."""
+    """Run ``python -m calib ARGS`` as a user would (no terminal, no stdin); capture text.
+
+    ``preexec_fn`` runs in the child before ``calib`` starts (e.g. to set a resource limit).
+    """
     return subprocess.run(
         [sys.executable, "-m", "calib", *args],
         capture_output=True,
@@ -38,6 +43,7 @@ def run_calib(
         env=env,
         stdin=subprocess.DEVNULL,
         check=False,
+        preexec_fn=preexec_fn,
     )
 
 

@@ -11,7 +11,9 @@ rather than raw XYZ.
 
 from __future__ import annotations
 
+import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -175,6 +177,74 @@ def _start(family: Family, RGB: Vector, XYZ_n: Vector, K: int) -> tuple[Vector, 
     return np.clip(x0, lower + 1e-9, upper - 1e-9), lower, upper
 
 
+#: Function evaluations (Jacobians aside) after which a fit stops and says it did not
+#: converge. Good fits take 5-33 on the simulator's presets (``calib calibrate`` and
+#: ``calib profile`` on ips, woled, crosstalk, every model and fold) and at most 116 on
+#: the model tests' hardest synthetic charts; scipy's default for ``trf`` is 100 per
+#: parameter (1,300-6,000 here), which lets a hopeless fit run for minutes.
+MAX_FIT_EVALUATIONS = 300
+#: Wall-clock seconds after which a fit is abandoned (CalibError); good fits take well
+#: under 2 s, and the evaluation bound normally stops a bad one long before.
+MAX_FIT_SECONDS = 60.0
+
+
+class _OutOfTime(Exception):
+    """Raised from inside the residuals when a fit has run past its deadline."""
+
+
+def _solve(
+    method: str,
+    residuals: Callable[[Vector], Vector],
+    x0: Vector,
+    lower: Vector,
+    upper: Vector,
+) -> tuple[Vector, list[str]]:
+    """Minimise ``residuals`` within the bounds; return the parameters and the fit's notes.
+
+    Bounded by :data:`MAX_FIT_EVALUATIONS` (a FitWarning and a note when it is reached)
+    and :data:`MAX_FIT_SECONDS` (a CalibError).
+    """
+    from scipy.optimize import least_squares
+
+    deadline = time.monotonic() + MAX_FIT_SECONDS
+
+    def timed(x: Vector) -> Vector:
+        if time.monotonic() > deadline:
+            raise _OutOfTime
+        return residuals(x)
+
+    try:
+        result = least_squares(
+            timed,
+            x0,
+            bounds=(lower, upper),
+            method="trf",
+            x_scale="jac",
+            max_nfev=MAX_FIT_EVALUATIONS,
+        )
+    except ValueError as exc:  # residuals turned non-finite on the way
+        raise CalibError(f"{method}: the fit failed on these readings ({exc})") from None
+    except _OutOfTime:
+        raise CalibError(
+            f"{method}: the fit ran for over {MAX_FIT_SECONDS:g} s and was stopped "
+            "(the readings do not determine a display model)"
+        ) from None
+    notes: list[str] = []
+    if result.status == 0:
+        message = (
+            f"{method}: the fit did not converge within {MAX_FIT_EVALUATIONS} evaluations; "
+            "its parameters are the last reached"
+        )
+    else:
+        message = f"{method}: the fit did not converge ({result.message})"
+    if not result.success:
+        warnings.warn(message, FitWarning, stacklevel=4)
+        notes.append(message)
+    if not np.all(np.isfinite(result.x)):
+        raise CalibError(f"{method}: the fit produced non-finite parameters")
+    return result.x, notes
+
+
 def _fit(
     family: Family,
     RGB: ArrayLike,
@@ -188,8 +258,6 @@ def _fit(
     Returns the model and the interaction matrix (normalised XYZ, white Y = 1,
     per term; zeros without ``interactions``).
     """
-    from scipy.optimize import least_squares
-
     RGB, XYZ = _check_inputs(RGB, XYZ_cd_m2)
     white = reference_white(RGB, XYZ) if white_XYZ_cd_m2 is None else np.asarray(white_XYZ_cd_m2)
     Y_w = float(white[1])
@@ -225,18 +293,8 @@ def _fit(
             f"{family.method}: the readings do not determine a display model "
             "(no usable starting point; check the white and black readings)"
         )
-    try:
-        result = least_squares(residuals, x0, bounds=(lower, upper), method="trf", x_scale="jac")
-    except ValueError as exc:  # residuals turned non-finite on the way
-        raise CalibError(f"{family.method}: the fit failed on these readings ({exc})") from None
-    notes: list[str] = []
-    if not result.success:
-        message = f"{family.method}: the fit did not converge ({result.message})"
-        warnings.warn(message, FitWarning, stacklevel=3)
-        notes.append(message)
-    M, c, p, N = unpack(result.x)
-    if not np.all(np.isfinite(result.x)):
-        raise CalibError(f"{family.method}: the fit produced non-finite parameters")
+    x, notes = _solve(family.method, residuals, x0, lower, upper)
+    M, c, p, N = unpack(x)
     model = MatrixDisplayModel(
         method=family.method,
         matrix_cd_m2=M * Y_w,

@@ -112,12 +112,14 @@ def test_nearly_collinear_primaries(rng):
 
 
 def test_duplicated_and_missing_patches(rng):
-    RGB = rng.random((40, 3)) * 0.9 + 0.05  # no white, black or primaries at all
-    RGB = np.vstack([RGB, RGB])  # every patch twice
+    RGB = rng.random((40, 3)) * 0.9 + 0.05  # no black or primaries at all
+    RGB = np.vstack([np.ones((1, 3)), RGB, RGB])  # the white, then every patch twice
     XYZ = np.clip(RGB, 0, 1) ** 2.2 @ (M_SRGB * 100).T + 0.1
-    with pytest.warns(MissingPatchWarning, match="white"):
+    with pytest.warns(MissingPatchWarning, match="black, red, green, blue"):
         result = fit_readings(RGB, XYZ)
     assert_sound(result.model)
+    with pytest.raises(CalibError, match="no white patch"):  # tests/calib/test_fit_bounds.py
+        fit_readings(RGB[1:], XYZ[1:])
 
 
 @settings(
