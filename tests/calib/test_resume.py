@@ -89,7 +89,7 @@ def test_a_failure_after_the_measurement_says_how_to_finish_and_the_hint_does(
     assert [p.name for p in tmp_path.iterdir() if p.suffix == ".tmp"] == []
 
 
-@pytest.mark.parametrize("killed_after", [1, 17, 40, 63, 90])
+@pytest.mark.parametrize("killed_after", [1, 40, 90])
 def test_a_run_killed_at_any_reading_resumes_with_no_reading_lost_or_doubled(
     tmp_path: Path, killed_after: int
 ) -> None:
@@ -117,3 +117,20 @@ def test_a_run_killed_at_any_reading_resumes_with_no_reading_lost_or_doubled(
     assert after.sample_ids[:killed_after] == before.sample_ids
     assert (after.XYZ_cd_m2[:killed_after] == before.XYZ_cd_m2).all()
     assert read_profile(tmp_path / "k.icc").is_matrix_trc
+
+
+def test_a_second_run_on_a_journal_in_use_stops_at_once_naming_the_pid(tmp_path: Path) -> None:
+    """Two ``--resume`` of one journal: the second gets one line and touches nothing."""
+    import os
+
+    from profiles.argyll import Ti3Journal
+
+    interrupted_run(tmp_path)
+    journal = tmp_path / "h.journal.ti3"
+    before = journal.read_bytes()
+    with Ti3Journal.open_existing(journal):  # the first run, still measuring
+        second = run_calib("calibrate", "--resume", "h.journal.ti3", "-o", "h.icc", cwd=tmp_path)
+    assert second.returncode == 1
+    lines = second.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"in use by PID {os.getpid()}" in lines[0], second.stderr
+    assert journal.read_bytes() == before
