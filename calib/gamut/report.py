@@ -290,12 +290,11 @@ def gamut_report(
     Raises
     ------
     CalibError
-        Unknown reference, unreadable file, not an RGB display profile,
-        ``"matrix"`` asked for a LUT profile, or LittleCMS missing; a gamut no
-        display has (colorants, curves or a LUT surface; see
-        :mod:`calib.gamut.limits`), or a result outside physical sense.
+        Unknown reference, unreadable file, not an RGB display profile, ``"matrix"``
+        asked for a LUT profile, LittleCMS missing, a gamut no display has or a
+        result outside physical sense (:mod:`calib.gamut.limits`).
     profiles.icc.ProfileError
-        Our own reader rejects the profile (checked before LittleCMS reads it).
+        Our own reader rejects the profile (before LittleCMS reads it).
     profiles.lcms.LittleCMSError
         LittleCMS rejects the profile (a :class:`profiles.errors.FileFormatError`).
     """
