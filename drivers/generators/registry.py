@@ -32,8 +32,8 @@ __all__ = [
 #: Generator name (as on the command line) -> ``"module:class"`` of its driver.
 GENERATORS: dict[str, str] = {
     "manual": "drivers.generators.manual:ManualPatternGenerator",
-    "pgenerator": "drivers.generators.pgenerator:PGeneratorPatternGenerator",
-    "resolve": "drivers.generators.resolve:ResolvePatternGenerator",
+    "pgenerator": "drivers.generators.pgenerator.client:PGeneratorPatternGenerator",
+    "resolve": "drivers.generators.resolve.generator:ResolvePatternGenerator",
     "sim": "drivers.sim.generator:SimulatedPatternGenerator",
     "window": "drivers.generators.window:WindowPatternGenerator",
 }
