@@ -134,3 +134,38 @@ def test_a_second_run_on_a_journal_in_use_stops_at_once_naming_the_pid(tmp_path:
     lines = second.stderr.strip().splitlines()
     assert len(lines) == 1 and f"in use by PID {os.getpid()}" in lines[0], second.stderr
     assert journal.read_bytes() == before
+
+
+@pytest.mark.parametrize("stopped_after", [50])
+def test_a_resumed_run_builds_the_same_profile_as_an_uninterrupted_one(
+    tmp_path: Path, stopped_after: int
+) -> None:
+    """With a noise-free meter (the only difference between two runs of one seed is then
+    where the readings came from), stop-and-resume and one go give the same profile."""
+    from calib.calibrate import run_calibration
+    from calib.devices import Devices
+    from calib.errors import CalibError
+    from calib.specs import run_specs
+    from drivers.sim import make_simulation
+    from drivers.sim.unplug import StopAfter
+
+    def devices(stop: int | None = None) -> Devices:
+        exact = {"noise_fraction": 0.0, "noise_floor_cd_m2": 0.0}
+        display, meter, generator = make_simulation("ips", seed=3, colorimeter_kwargs=exact)
+        return Devices(generator, meter if stop is None else StopAfter(meter, stop), display.clock)
+
+    whole = run_calibration(
+        run_specs(output=tmp_path / "a.icc", settle_time_s=0.3), devices=devices()
+    )
+    with pytest.raises(CalibError, match="Resume with"):
+        run_calibration(
+            run_specs(output=tmp_path / "b.icc", settle_time_s=0.3), devices=devices(stopped_after)
+        )
+    resumed = run_calibration(
+        run_specs(output=tmp_path / "b.icc", resume=tmp_path / "b.journal.ti3"), devices=devices()
+    )
+    assert resumed.patches.from_journal == stopped_after
+    assert resumed.fit.to_json() == whole.fit.to_json()
+    # Byte for byte after the header (which holds the creation time).
+    a, b = (tmp_path / "a.icc").read_bytes(), (tmp_path / "b.icc").read_bytes()
+    assert a[128:] == b[128:]
