@@ -167,3 +167,38 @@ def test_a_fit_that_runs_past_its_time_bound_is_an_error(monkeypatch):
     monkeypatch.setattr(matrix, "MAX_FIT_SECONDS", 0.0)
     with pytest.raises(CalibError, match=r"matrix-gog: the fit ran for over 0 s and was stop"):
         fit_display_model(*chart(), method="matrix-gog")
+
+
+def test_the_lut_correction_is_fitted_at_the_size_of_the_distinct_patches():
+    """Repeated readings share one row; the result is the per-reading ridge regression's."""
+    from calib.model.lut.correction import SMOOTHING_WEIGHTS, _merged, _prior_root, fit_correction
+    from profiles.icc.clut import tetrahedral_weights
+
+    rng = np.random.default_rng(0)  # a draw where a per-patch leave-one-out picks otherwise
+    g = 5
+    a = np.vstack([np.eye(3), rng.random((20, 3))])
+    a = np.vstack([a, a[:10], a[:5]])  # 38 readings of 23 patches
+    residual = rng.normal(0.0, 1.0, (len(a), 3))
+    weight = rng.uniform(0.5, 2.0, len(a))
+    node_scale = rng.uniform(0.8, 1.2, g**3)
+    correction = fit_correction(a, residual, weight, node_scale, np.ones(g**3), g)
+    assert len(_merged(a, residual, weight)[0]) == 23
+
+    # The reference: one row per reading, the normal equations solved directly.
+    indices, weights = tetrahedral_weights(a, g)
+    rows = np.zeros((len(a), g**3))
+    np.add.at(rows, (np.arange(len(a))[:, None], indices), weights)
+    design = (rows * node_scale) @ _prior_root(g) * weight[:, None]
+    target = weight[:, None] * residual
+    for component, smoothing in enumerate(correction.smoothing):
+        scores = []
+        for mu in SMOOTHING_WEIGHTS:
+            system = design.T @ design + len(a) * mu * np.eye(g**3)
+            hat = design @ np.linalg.solve(system, design.T)
+            held = (target[:, component] - hat @ target[:, component]) / (1 - np.diag(hat))
+            scores.append(np.mean(held**2))
+        assert SMOOTHING_WEIGHTS[int(np.argmin(scores))] == smoothing
+        system = design.T @ design + len(a) * smoothing * np.eye(g**3)
+        beta = np.linalg.solve(system, design.T @ target[:, component])
+        expected = node_scale * (_prior_root(g) @ beta)
+        np.testing.assert_allclose(correction.values[:, component], expected, atol=1e-8)

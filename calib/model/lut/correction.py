@@ -4,7 +4,9 @@ The correction is the reading minus the base, in opponent units, at the g³ node
 penalty is the squared second differences along each grid axis plus a small ridge toward
 zero (toward the base); the weight of the penalty is chosen per opponent component by
 exact leave-one-out cross-validation over :data:`SMOOTHING_WEIGHTS`, all from one
-eigendecomposition (Wahba 1990, ch. 4).
+eigendecomposition (Wahba 1990, ch. 4). Repeated readings of one patch share one row of
+the regression, so its size (time and memory) is that of the distinct patches, however
+often each was read.
 """
 
 from __future__ import annotations
@@ -92,6 +94,25 @@ def _spectrum(
     return U, s2, lambda c: V @ (s * c)
 
 
+def _merged(
+    a: NDArray[np.float64], residual: NDArray[np.float64], weight: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
+    """Return the distinct CLUT inputs, each patch's group, the groups' weights and targets.
+
+    Repeated readings of one patch share one design row, so the regression on the groups
+    (weight √Σw², target Σw²·r / √Σw²) has the same normal equations, hence the same
+    solution, as on the patches, at the size of the distinct patches.
+    """
+    distinct, group = np.unique(a, axis=0, return_inverse=True)
+    group = group.reshape(-1)
+    squared = np.bincount(group, weight**2, minlength=len(distinct))
+    group_weight = np.sqrt(squared)
+    target = np.column_stack(
+        [np.bincount(group, weight**2 * residual[:, k], minlength=len(distinct)) for k in range(3)]
+    )
+    return distinct, group, group_weight, target / group_weight[:, None]
+
+
 def fit_correction(
     a: NDArray[np.float64],
     residual: NDArray[np.float64],
@@ -105,19 +126,23 @@ def fit_correction(
     ``a`` (N, 3) CLUT inputs of the patches; ``residual`` (N, 3) reading minus
     base in opponent units; ``weight`` (N,) the perceptual weight
     f′(Y); ``node_scale`` (n,) the prior scale of the correction per node;
-    ``base_Y`` (n,) the base luminance at the nodes (white = 1).
+    ``base_Y`` (n,) the base luminance at the nodes (white = 1). The regression's size
+    is that of the distinct patches (:func:`_merged`); leave-one-out leaves out one
+    reading at a time, as on the patches.
     """
     count = len(a)
-    indices, weights = tetrahedral_weights(a, grid_points)
+    distinct, group, group_weight, group_target = _merged(a, residual, weight)
+    indices, weights = tetrahedral_weights(distinct, grid_points)
     root = _prior_root(grid_points)
-    design_weights = weights * node_scale[indices] * weight[:, None]
-    design = np.zeros((count, root.shape[1]))
+    design_weights = weights * node_scale[indices] * group_weight[:, None]
+    design = np.zeros((len(distinct), root.shape[1]))
     for k in range(indices.shape[1]):
         design += design_weights[:, k, None] * root[indices[:, k]]
     target = weight[:, None] * residual
     U, s2, beta_of = _spectrum(design)
-    projected = U.T @ target
+    projected = U.T @ group_target
     U2 = U**2
+    share = weight / group_weight[group]  # a reading's part of its group's row
 
     def shrink(smoothing: float) -> NDArray[np.float64]:
         return s2 / (s2 + count * smoothing)
@@ -127,8 +152,8 @@ def fit_correction(
         scores = []
         for smoothing in SMOOTHING_WEIGHTS:
             f = shrink(smoothing)
-            fitted = U @ (f * projected[:, component])
-            leverage = np.minimum(U2 @ f, 1.0 - 1e-9)
+            fitted = share * (U @ (f * projected[:, component]))[group]
+            leverage = np.minimum(share**2 * (U2 @ f)[group], 1.0 - 1e-9)
             held_out = (target[:, component] - fitted) / (1.0 - leverage)
             scores.append(float(np.mean(held_out**2)))
         chosen.append(int(np.argmin(scores)))
