@@ -193,7 +193,7 @@ def readable(text: str) -> str:
     surrogates (U+DC80–U+DCFF, PEP 383), which no profile text can encode; this turns each
     back into the Latin-1 character of its byte, the likeliest reading of such a byte.
 
-    >>> readable("caf\udce9")
+    >>> readable("caf\\udce9")
     'café'
     >>> readable("plain")
     'plain'
