@@ -116,8 +116,8 @@ def xy_outside_locus(xy: ArrayLike) -> NDArray[np.float64]:
 
     Examples
     --------
-    >>> xy_outside_locus([[0.3127, 0.3290], [0.03, 0.06]]).round(3)  # D65; no light at all
-    array([ 0.   ,  0.084])
+    >>> xy_outside_locus([[0.3127, 0.3290], [0.03, 0.06]]).round(3).tolist()  # D65; no light
+    [0.0, 0.084]
     """
     xy = np.asarray(xy, dtype=float)
     facets = _locus_facets()
