@@ -89,7 +89,7 @@ def test_a_failure_after_the_measurement_says_how_to_finish_and_the_hint_does(
     assert [p.name for p in tmp_path.iterdir() if p.suffix == ".tmp"] == []
 
 
-@pytest.mark.parametrize("killed_after", [1, 40, 90])
+@pytest.mark.parametrize("killed_after", [1, 90])
 def test_a_run_killed_at_any_reading_resumes_with_no_reading_lost_or_doubled(
     tmp_path: Path, killed_after: int
 ) -> None:

@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[2]
 #: The bounds every case must end within.
 ADDRESS_SPACE_BYTES = 4 * 1024**3
 CASE_SECONDS = 60
-PER_KIND = {"icc": 60, "gamut": 30, "ti3": 40, "ti1": 16, "cal": 30, "journal": 16}
+PER_KIND = {"icc": 80, "gamut": 30, "ti3": 30, "ti1": 10, "cal": 40, "journal": 10}
 
 
 def _seeds(folder: Path) -> dict[str, Path]:
