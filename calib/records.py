@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-from numpy.typing import NDArray
+if TYPE_CHECKING:  # annotations only: the command line imports this before numpy is needed
+    import numpy as np
+    from numpy.typing import NDArray
 
-if TYPE_CHECKING:
     from calib.adaptive import AdaptiveResult
     from calib.model.base import DisplayModel
     from calib.patches import Plan

@@ -21,7 +21,11 @@ import dataclasses
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from calib.adaptive import AdaptiveSpec
+    from calib.patches import PlanSpec
 
 __all__ = [
     "ADAPTIVE_BUDGET",
@@ -140,7 +144,7 @@ class PlanChoice:
         """Whether the run measures adaptively (``--accuracy`` or ``--time-budget``)."""
         return (self.accuracy is not None or self.time_budget_s is not None) and not self.chart
 
-    def plan_spec(self) -> Any:
+    def plan_spec(self) -> PlanSpec:
         """Return the fixed plan's :class:`calib.patches.PlanSpec`."""
         from calib.patches import PlanSpec
 
@@ -154,7 +158,7 @@ class PlanChoice:
             chart=None if self.chart is None else str(self.chart),
         )
 
-    def adaptive_spec(self) -> Any:
+    def adaptive_spec(self) -> AdaptiveSpec:
         """Return the adaptive run's :class:`calib.adaptive.AdaptiveSpec`."""
         from calib.adaptive import AdaptiveSpec
 

@@ -29,6 +29,25 @@ def test_help_lists_every_command_without_importing_numerics():
         assert name in result.stdout
 
 
+@pytest.mark.parametrize("command", ["calibrate", "measure", "profile", "gamut", "latency"])
+def test_a_commands_help_imports_no_numerics(command: str) -> None:
+    """Its choices come from the registries, which import nothing heavy."""
+    code = (
+        "import sys\n"
+        "from calib.cli import main\n"
+        "try:\n"
+        f"    main([{command!r}, '--help'])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print('HEAVY', [m for m in ('numpy', 'scipy', 'colour', 'serial') if m in sys.modules])\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
+    )
+    assert "HEAVY []" in result.stdout, result.stdout + result.stderr
+    assert "--help" in result.stdout
+
+
 @pytest.mark.parametrize(
     "args",
     [
