@@ -1,0 +1,242 @@
+"""What each verification patch should look like, and the RGB that is sent for it.
+
+Everything is in the ICC PCS, relative colorimetric: XYZ adapted to D50 with the display
+white at (0.9642, 1, 0.8249), as ICC relative colorimetric transforms give it.
+
+* ``against="profile"``: the chart RGB is sent as it is; the expected colour is the
+  profile's prediction of it (:meth:`ProfileColour.RGB_to_PCS`).
+* ``against`` a reference space (``srgb``, ``rec709``, ``display-p3``, ``adobe-rgb``): the
+  chart RGB is content in that space; the expected colour is its XYZ (the space's
+  decoding, its primaries at its white, Bradford to D50: the reference white lands on the
+  display white, as relative colorimetric does), and the RGB sent is that colour through
+  the profile's inverse (:meth:`ProfileColour.PCS_to_RGB`), clipped to [0, 1] and flagged
+  out of gamut where the display cannot show it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast
+from calib.errors import CalibError
+from profiles.icc.curves import Curve
+from profiles.icc.profile import ICCProfile
+
+__all__ = [
+    "AGAINST_NAMES",
+    "OUT_OF_GAMUT_DE",
+    "ExpectedPatches",
+    "ProfileColour",
+    "expected_patches",
+    "reference_RGB_to_PCS",
+    "reference_white_XYZ",
+]
+
+#: What ``--against`` takes: the profile itself, or a reference space.
+AGAINST_NAMES = ("profile", "srgb", "rec709", "display-p3", "adobe-rgb")
+
+#: A LUT profile's inverse counts a colour out of gamut when the nearest colour it finds
+#: inside the RGB cube is this far from it (CIE 1976 ΔE*ab).
+OUT_OF_GAMUT_DE = 0.5
+
+#: A matrix/TRC inverse counts a colour out of gamut when a linear channel lies this far
+#: outside [0, 1] (the s15Fixed16 colorants move the white by about 1e-5).
+_LINEAR_TOLERANCE = 1e-4
+
+#: Gauss-Newton steps of the numerical inverse (each a forward pass and a Jacobian).
+_INVERSE_ITERATIONS = 30
+
+
+def _decoded(name: str, RGB: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return linear RGB of a reference space's code values (its display decoding)."""
+    if name in ("srgb", "display-p3"):
+        return np.where(RGB <= 0.04045, RGB / 12.92, ((RGB + 0.055) / 1.055) ** 2.4)
+    if name == "adobe-rgb":
+        return RGB ** (563.0 / 256.0)
+    if name == "rec709":
+        return RGB**2.4  # ITU-R BT.1886 with a zero black: L = V^2.4
+    raise CalibError(f"unknown --against {name!r}: choose one of {', '.join(AGAINST_NAMES)}")
+
+
+def reference_RGB_to_PCS(name: str, RGB: ArrayLike) -> NDArray[np.float64]:
+    """Return the PCS XYZ (D50, white Y = 1) of RGB in a reference space.
+
+    ``rec709`` is decoded with ITU-R BT.1886 (a 2.4 power, zero black), the others
+    with their own transfer functions (sRGB and Display P3 the sRGB curve, Adobe RGB
+    563/256).
+
+    Examples
+    --------
+    >>> reference_RGB_to_PCS("srgb", [1.0, 1.0, 1.0]).round(4).tolist()
+    [0.9642, 1.0, 0.8249]
+    """
+    from calib.gamut.references import matrix_reference_RGB_to_PCS
+
+    RGB = np.clip(np.asarray(RGB, dtype=np.float64), 0.0, 1.0)
+    space = "srgb" if name == "rec709" else name
+    return _decoded(name, RGB) @ matrix_reference_RGB_to_PCS(space).T
+
+
+def reference_white_XYZ(name: str) -> NDArray[np.float64]:
+    """Return a reference space's white, XYZ with Y = 1 (D65 for all four)."""
+    import colour
+
+    from calib.gamut.references import reference_colourspace
+
+    space = reference_colourspace("srgb" if name == "rec709" else name)
+    return np.asarray(colour.xy_to_XYZ(space.whitepoint), dtype=np.float64)
+
+
+def _Lab(XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.asarray(XYZ_to_Lab_fast(XYZ, np.asarray(D50_XYZ)), dtype=np.float64)
+
+
+def _curve_inverse(curve: Curve) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """Return the inverse of a non-decreasing tone curve, by a dense table."""
+    x = np.concatenate([np.geomspace(1e-7, 1e-2, 2000), np.linspace(1e-2, 1.0, 20000)])
+    x = np.concatenate([[0.0], x])
+    y = np.maximum.accumulate(curve.evaluate(x))
+    keep = np.concatenate(([True], np.diff(y) > 0))
+    return lambda values: np.interp(np.clip(values, 0.0, 1.0), y[keep], x[keep])
+
+
+class ProfileColour:
+    """A display profile's forward (RGB → PCS XYZ) and inverse transforms, relative.
+
+    Matrix/TRC profiles are evaluated from their colorants and curves, and inverted
+    exactly. LUT profiles (``A2B0`` with PCS XYZ) are evaluated from the tag as a CMM does
+    and inverted numerically, all patches at once: damped Gauss-Newton in CIELAB from the
+    profile's ``B2A0`` (or its matrix/TRC part), kept inside the RGB cube.
+    """
+
+    def __init__(self, profile: ICCProfile, name: str = "profile") -> None:
+        self.profile = profile
+        self.name = name
+        a2b = profile.tags.get("A2B0")
+        self._a2b = a2b if hasattr(a2b, "evaluate") and profile.pcs == "XYZ " else None
+        if self._a2b is None and not profile.is_matrix_trc:
+            raise CalibError(
+                f"{name}: neither a matrix/TRC profile nor an RGB → XYZ LUT profile; "
+                "calib verify cannot predict its colours"
+            )
+        self._matrix = profile.colorants_D50 if profile.is_matrix_trc else None
+
+    @property
+    def is_lut(self) -> bool:
+        """Get whether the profile's colours come from its ``A2B0`` LUT."""
+        return self._a2b is not None
+
+    def RGB_to_PCS(self, RGB: ArrayLike) -> NDArray[np.float64]:
+        """Return the PCS XYZ (D50, white Y = 1) the profile predicts for RGB (..., 3)."""
+        RGB = np.clip(np.asarray(RGB, dtype=np.float64), 0.0, 1.0)
+        if self._a2b is not None:
+            from profiles.icc.lut import PCS_encoded_to_XYZ
+
+            return PCS_encoded_to_XYZ(self._a2b.evaluate(RGB))
+        return self.profile.RGB_to_XYZ(RGB)
+
+    def white_XYZ(self) -> NDArray[np.float64]:
+        """Return the display white the profile describes, XYZ with Y = 1 (not adapted)."""
+        chad = self.profile.chad
+        if chad is not None:
+            white = np.linalg.solve(chad, np.asarray(D50_XYZ))
+        elif self.profile.white_XYZ is not None:
+            white = self.profile.white_XYZ
+        else:
+            white = np.asarray(D50_XYZ)
+        return np.asarray(white / white[1], dtype=np.float64)
+
+    def PCS_to_RGB(self, XYZ: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Return the RGB (N, 3) that shows PCS XYZ (N, 3), clipped, and which are out of gamut."""
+        XYZ = np.asarray(XYZ, dtype=np.float64).reshape(-1, 3)
+        if self._a2b is None and self._matrix is not None:
+            linear = XYZ @ np.linalg.inv(self._matrix).T
+            outside = np.any(
+                (linear < -_LINEAR_TOLERANCE) | (linear > 1 + _LINEAR_TOLERANCE), axis=1
+            )
+            linear = np.clip(linear, 0.0, 1.0)
+            curves = self.profile.curves
+            RGB = np.stack([_curve_inverse(curves[i])(linear[:, i]) for i in range(3)], axis=1)
+            return RGB, outside
+        RGB = self._solve(XYZ, self._start(XYZ))
+        residual = np.linalg.norm(_Lab(self.RGB_to_PCS(RGB)) - _Lab(XYZ), axis=1)
+        return RGB, residual > OUT_OF_GAMUT_DE
+
+    def _start(self, XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
+        b2a = self.profile.tags.get("B2A0")
+        if hasattr(b2a, "evaluate"):
+            from profiles.icc.lut import XYZ_to_PCS_encoded
+
+            return np.clip(np.asarray(b2a.evaluate(XYZ_to_PCS_encoded(XYZ))), 0.0, 1.0)
+        return np.full_like(XYZ, 0.5)
+
+    def _solve(self, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Damped, box-projected Gauss-Newton on ΔE*ab, every patch at once."""
+        target = _Lab(XYZ)
+        step_h = 1e-4
+        damping = np.full(len(RGB), 1e-3)
+        for _ in range(_INVERSE_ITERATIONS):
+            Lab = _Lab(self.RGB_to_PCS(RGB))
+            error = Lab - target
+            cost = np.sum(error**2, axis=1)
+            jacobian = np.empty((len(RGB), 3, 3))
+            for channel in range(3):
+                h = np.where(RGB[:, channel] > 1 - step_h, -step_h, step_h)
+                moved = RGB.copy()
+                moved[:, channel] += h
+                jacobian[:, :, channel] = (_Lab(self.RGB_to_PCS(moved)) - Lab) / h[:, None]
+            normal = np.einsum("nki,nkj->nij", jacobian, jacobian)
+            normal += damping[:, None, None] * np.eye(3)
+            gradient = np.einsum("nki,nk->ni", jacobian, error)
+            step = np.linalg.solve(normal, -gradient[..., None])[..., 0]
+            trial = np.clip(RGB + step, 0.0, 1.0)
+            trial_cost = np.sum((_Lab(self.RGB_to_PCS(trial)) - target) ** 2, axis=1)
+            better = trial_cost < cost
+            RGB = np.where(better[:, None], trial, RGB)
+            damping = np.where(better, damping * 0.3, damping * 10.0)
+        return RGB
+
+
+@dataclass(frozen=True, eq=False)
+class ExpectedPatches:
+    """The RGB to send for each chart patch and the colour expected from it.
+
+    Attributes
+    ----------
+    RGB_sent
+        (N, 3) on [0, 1]: what the display is shown (before its calibration curves).
+    expected_XYZ
+        (N, 3) PCS XYZ (D50, white Y = 1).
+    out_of_gamut
+        (N,) bool: the display cannot show the expected colour (reference spaces only).
+    expected_white_XYZ
+        The white the display should have, Y = 1, not adapted: the profile's (``profile``)
+        or the reference space's.
+    """
+
+    RGB_sent: NDArray[np.float64]
+    expected_XYZ: NDArray[np.float64]
+    out_of_gamut: NDArray[np.bool_]
+    expected_white_XYZ: NDArray[np.float64]
+
+
+def expected_patches(colour: ProfileColour, chart_RGB: ArrayLike, against: str) -> ExpectedPatches:
+    """Return what to send for each chart patch and what to expect, ``against`` as named."""
+    chart_RGB = np.asarray(chart_RGB, dtype=np.float64).reshape(-1, 3)
+    if against == "profile":
+        return ExpectedPatches(
+            chart_RGB.copy(),
+            colour.RGB_to_PCS(chart_RGB),
+            np.zeros(len(chart_RGB), dtype=bool),
+            colour.white_XYZ(),
+        )
+    if against not in AGAINST_NAMES:
+        raise CalibError(f"unknown --against {against!r}: choose one of {', '.join(AGAINST_NAMES)}")
+    expected = reference_RGB_to_PCS(against, chart_RGB)
+    RGB, outside = colour.PCS_to_RGB(expected)
+    RGB = np.clip(np.round(RGB, 7), 0.0, 1.0)
+    return ExpectedPatches(RGB, expected, outside, reference_white_XYZ(against))
