@@ -7,7 +7,8 @@ Layers, lowest first: :mod:`~profiles.icc.binary` (big-endian primitives),
 writer per tag type), :mod:`~profiles.icc.tags` (tag signature → permitted types
 by version), :mod:`~profiles.icc.header` and :mod:`~profiles.icc.profile` (header,
 tag table, profile ID, files) and :mod:`~profiles.icc.build` (a matrix/TRC or LUT
-display profile from numbers), the only layer that assembles profiles: the layers
+display profile from numbers); :mod:`~profiles.icc.vcgt` holds the ``vcgt`` tag's
+calibration curves, beside the types, the only layer that assembles profiles: the layers
 below never import it.
 """
 
@@ -29,6 +30,7 @@ from profiles.icc.profile import (
     read_profile,
     write_profile,
 )
+from profiles.icc.vcgt import VideoCardGamma, check_monotone
 
 __all__ = [
     "D50_XYZ",
@@ -39,8 +41,10 @@ __all__ = [
     "ProfileError",
     "TabulatedCurve",
     "TagEntry",
+    "VideoCardGamma",
     "build_display_profile",
     "build_lut_display_profile",
+    "check_monotone",
     "compute_profile_id",
     "effective_gamma",
     "matrix_chad_Bradford",

@@ -12,6 +12,7 @@ from profiles.icc.binary import ProfileError
 from profiles.icc.curves import Curve, ParametricCurve, TabulatedCurve
 from profiles.icc.lut import LutAToB, LutBToA, lut16_from_lut
 from profiles.icc.profile import D50_XYZ, PCS_ILLUMINANT_XYZ, ICCProfile
+from profiles.icc.vcgt import VideoCardGamma, as_vcgt, write_vcgt
 
 __all__ = [
     "DEFAULT_COPYRIGHT",
@@ -77,6 +78,7 @@ def build_display_profile(
     copyright: str = DEFAULT_COPYRIGHT,
     version: int = 4,
     created: _dt.datetime | None = None,
+    vcgt: ArrayLike | VideoCardGamma | None = None,
 ) -> ICCProfile:
     """Build an RGB matrix/TRC display profile (class ``mntr``, PCS XYZ).
 
@@ -102,19 +104,25 @@ def build_display_profile(
     created
         Creation time written in the header; default now (UTC). A naive
         value is taken as UTC.
+    vcgt
+        Calibration curves the profile carries for the video card (``vcgt``):
+        shape (N, 3) on [0, 1] at N evenly spaced inputs (N in [2, 65535]; 1024
+        is tristim's default, ArgyllCMS's 256), non-decreasing, or a
+        :class:`~profiles.icc.vcgt.VideoCardGamma`; None for no ``vcgt``.
 
     Returns
     -------
     ICCProfile
         Tags ``desc``, ``cprt``, ``wtpt``, ``chad``, ``rXYZ``, ``gXYZ``,
-        ``bXYZ``, ``rTRC``, ``gTRC``, ``bTRC``, ``lumi``.
+        ``bXYZ``, ``rTRC``, ``gTRC``, ``bTRC``, ``lumi``, and ``vcgt`` when given.
 
     Raises
     ------
     ProfileError
         On non-finite or wrongly shaped inputs, a white whose Y is not 1, a
         singular colorant matrix, a luminance that is not positive, curves
-        that are not three curve objects, or an unsupported version.
+        that are not three curve objects, an unsupported version, or ``vcgt``
+        curves of the wrong shape, outside [0, 1] or falling somewhere.
 
     Notes
     -----
@@ -146,7 +154,16 @@ def build_display_profile(
         "bTRC": curves[2],
         "lumi": np.array([0.0, luminance, 0.0]),
     }
+    if vcgt is not None:
+        tags["vcgt"] = _checked_vcgt(vcgt)
     return _rgb_display_profile(version, created, tags)
+
+
+def _checked_vcgt(vcgt: object) -> VideoCardGamma:
+    """Return ``vcgt`` as a value the writer accepts; refuse it now if it would not."""
+    value = as_vcgt(vcgt)
+    write_vcgt(value)  # refuses falling curves now rather than when the profile is written
+    return value
 
 
 def _checked_colorimetry(
@@ -230,6 +247,7 @@ def build_lut_display_profile(
     copyright: str | None = None,
     version: int = 4,
     created: _dt.datetime | None = None,
+    vcgt: ArrayLike | VideoCardGamma | None = None,
 ) -> ICCProfile:
     """Build an RGB LUT display profile (``mntr``, PCS XYZ) with a matrix/TRC fallback.
 
@@ -245,6 +263,8 @@ def build_lut_display_profile(
     colorants_XYZ, white_XYZ, curves, luminance_cd_m2, description, copyright, version, created
         The matrix/TRC part, as for :func:`build_display_profile`
         (colorants relative to the white and not yet adapted, white Y = 1).
+    vcgt
+        Calibration curves for the video card, as for :func:`build_display_profile`.
 
     Returns
     -------
@@ -274,6 +294,7 @@ def build_lut_display_profile(
         copyright=DEFAULT_COPYRIGHT if copyright is None else copyright,
         version=version,
         created=created,
+        vcgt=vcgt,
     )
     forward: object = a2b if version == 4 else lut16_from_lut(a2b)
     inverse: object = b2a if version == 4 else lut16_from_lut(b2a)

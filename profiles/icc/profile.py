@@ -48,6 +48,7 @@ from profiles.icc.tags import (
     encode_tag,
 )
 from profiles.icc.types import type_signature_of
+from profiles.icc.vcgt import VideoCardGamma
 
 __all__ = [
     "D50_XYZ",
@@ -105,7 +106,8 @@ class ICCProfile:
         Tag signature → value, in the order they are written. Decoded values
         for the tags and types :mod:`profiles.icc.tags` knows: ndarray (3,) or
         (N, 3) for ``XYZ ``, ndarray (N,) for ``sf32``, a curve object for
-        ``curv``/``para``, str for ``desc``/``mluc``/``text``; anything else
+        ``curv``/``para``, str for ``desc``/``mluc``/``text``, a
+        :class:`~profiles.icc.vcgt.VideoCardGamma` for ``vcgt``; anything else
         is the raw element (``bytes``, starting with its type signature).
     tag_table
         The tag table as read from a file (empty for a profile built in
@@ -166,6 +168,16 @@ class ICCProfile:
         if isinstance(value, np.ndarray) and value.size == 9:
             return value.reshape(3, 3)
         return None
+
+    @property
+    def vcgt(self) -> NDArray[np.float64] | None:
+        """Get the calibration curves (``vcgt``), shape (N, 3) on [0, 1], or None.
+
+        Entry ``i`` is the output at input ``i / (N − 1)``; None when the profile has
+        no ``vcgt`` (or one kept raw).
+        """
+        value = self.tags.get("vcgt")
+        return value.curves if isinstance(value, VideoCardGamma) else None
 
     @property
     def is_matrix_trc(self) -> bool:

@@ -117,6 +117,8 @@ TAG_SPECS: dict[str, TagSpec] = {
         TagSpec("kTRC", "grayTRCTag", ("curv",), _CURVE, _decide_curve),
         # chad is a v4 tag; v2 readers (ArgyllCMS, LittleCMS) accept it too.
         TagSpec("chad", "chromaticAdaptationTag", ("sf32",), ("sf32",)),
+        # Apple's private tag, in v2 and v4 alike (profiles.icc.vcgt).
+        TagSpec("vcgt", "videoCardGammaTag", ("vcgt",), ("vcgt",)),
     )
 }
 

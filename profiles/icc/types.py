@@ -19,6 +19,7 @@ type       Python value                           ICC.1:2010 clause
 ``mft2``   :class:`~profiles.icc.lut.Lut16`       10.10 lut16Type
 ``mAB ``   :class:`~profiles.icc.lut.LutAToB`     10.12 lutAToBType
 ``mBA ``   :class:`~profiles.icc.lut.LutBToA`     10.13 lutBToAType
+``vcgt``   VideoCardGamma (profiles.icc.vcgt)     Apple's, not in ICC.1
 =========  =====================================  ==========================
 """
 
@@ -64,6 +65,7 @@ from profiles.icc.text_types import (
     write_mluc,
     write_text,
 )
+from profiles.icc.vcgt import read_vcgt, write_vcgt
 
 __all__ = [
     "CURV_SAMPLES",
@@ -432,6 +434,7 @@ TYPE_HANDLERS: dict[str, TypeHandler] = {
         TypeHandler("mluc", read_mluc, write_mluc, "multiLocalizedUnicodeType"),
         TypeHandler("desc", read_desc, write_desc, "textDescriptionType"),
         TypeHandler("text", read_text, write_text, "textType"),
+        TypeHandler("vcgt", read_vcgt, write_vcgt, "videoCardGammaType (Apple)"),
     )
 }
 

@@ -205,15 +205,15 @@ def test_unicode_description():
 
 def test_unknown_tags_are_kept_raw():
     profile = _profile(4)
-    vcgt = b"vcgt" + bytes(4) + bytes(range(19))  # 27 bytes, not a multiple of four
-    profile.tags["vcgt"] = vcgt
+    priv = b"priv" + bytes(4) + bytes(range(19))  # 27 bytes, not a multiple of four
+    profile.tags["priv"] = priv
     profile.tags["arts"] = b"sf32" + bytes(4) + bytes(36)
     data = profile.to_bytes()
     again = read_profile(data)
-    assert again.tags["vcgt"] == vcgt
+    assert again.tags["priv"] == priv
     assert again.to_bytes() == data
-    entry = next(e for e in again.tag_table if e.signature == "vcgt")
-    assert (entry.type_signature, entry.size) == ("vcgt", 27)
+    entry = next(e for e in again.tag_table if e.signature == "priv")
+    assert (entry.type_signature, entry.size) == ("priv", 27)
 
 
 def test_bad_values_raise_profile_error():

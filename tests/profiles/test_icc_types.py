@@ -13,6 +13,7 @@ from profiles.icc.binary import ProfileError
 from profiles.icc.curves import ParametricCurve, TabulatedCurve
 from profiles.icc.tags import TAG_SPECS, decode_tag, encode_tag, tag_type_for
 from profiles.icc.types import TYPE_HANDLERS, read_type, write_type
+from profiles.icc.vcgt import VideoCardGamma
 from tests.helpers import TOLERANCE_S15F16
 
 VALUES = {
@@ -33,6 +34,12 @@ VALUES = {
     "mluc": ["", "Display", "Écran – ✓ 𝄞"],
     "desc": ["", "Display", "Écran – ✓ 𝄞"],
     "text": ["", "No copyright"],
+    "vcgt": [
+        VideoCardGamma(np.arange(256) * 257 / 65535.0),  # one channel for three
+        VideoCardGamma(
+            np.round(np.linspace(0, 1, 256)[:, None] ** [1.0, 0.9, 1.1] * 65535) / 65535
+        ),
+    ],
 }
 
 
@@ -169,12 +176,12 @@ class TestTagTable:
     def test_unknown_tags_and_types_stay_raw(self):
         arts = write_type("sf32", np.eye(3))
         assert decode_tag("arts", arts) == arts  # not a tag we know
-        vcgt = b"vcgt" + bytes(20)
-        assert decode_tag("vcgt", vcgt) == vcgt
+        priv = b"priv" + bytes(20)
+        assert decode_tag("priv", priv) == priv
         odd = write_type("sf32", [1.0])
         assert decode_tag("wtpt", odd) == odd  # a type wtpt may not have
-        assert encode_tag("vcgt", vcgt, 4) == vcgt
+        assert encode_tag("priv", priv, 4) == priv
         with pytest.raises(ProfileError, match="'zzzz'"):
             encode_tag("zzzz", "text", 4)
         with pytest.raises(ProfileError, match="under 8"):
-            encode_tag("vcgt", b"vcgt", 4)
+            encode_tag("priv", b"priv", 4)
