@@ -6,7 +6,11 @@ import importlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import TracebackType
-from typing import Any, Protocol, Self, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, Self, runtime_checkable
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
 
 __all__ = [
     "Closing",
@@ -18,6 +22,7 @@ __all__ = [
     "PatternGenerator",
     "ProtocolError",
     "Reading",
+    "VideoLUTLoader",
     "resolve",
     "resolve_entry",
 ]
@@ -124,6 +129,24 @@ class PatternGenerator(Protocol):
 
     def close(self) -> None:
         """Stop showing patches and restore what was shown before."""
+        ...
+
+
+@runtime_checkable
+class VideoLUTLoader(Protocol):
+    """Something that applies per-channel calibration curves to what it shows.
+
+    The simulator's video-LUT stage, a screen's gamma ramps, or software that maps code
+    values through the curves before sending them (:mod:`drivers.generators.calibrated`).
+    """
+
+    def load_video_lut(self, curves: NDArray[np.float64] | None) -> None:
+        """Load per-channel curves into the display pipeline; ``None`` is the identity.
+
+        ``curves`` has shape (N, 3) on [0, 1] at N evenly spaced inputs, non-decreasing
+        (see :func:`drivers.curves.check_curves`). Each call replaces the curves loaded
+        before; ``close()`` restores what was loaded before the first call.
+        """
         ...
 
 

@@ -10,9 +10,19 @@ from __future__ import annotations
 import inspect
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from drivers.base import DriverError, InstrumentTimeout, PatternGenerator, resolve_entry
+from drivers.base import (
+    DriverError,
+    InstrumentTimeout,
+    PatternGenerator,
+    VideoLUTLoader,
+    resolve_entry,
+)
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
 
 __all__ = [
     "GENERATORS",
@@ -180,7 +190,8 @@ class PatchLayout:
     """Show every patch of a run with one layout: patch size and background level.
 
     Wraps any :class:`drivers.base.PatternGenerator`; ``show`` forwards the code values and
-    bit depth and replaces the window size and background with these.
+    bit depth and replaces the window size and background with these. ``load_video_lut``
+    forwards to a generator with a video LUT (:class:`drivers.base.VideoLUTLoader`).
 
     Parameters
     ----------
@@ -236,6 +247,27 @@ class PatchLayout:
             window_percent=self.window_percent,
             background=self.background,
         )
+
+    def load_video_lut(self, curves: NDArray[np.float64] | None) -> None:
+        """Load curves into the wrapped generator's video LUT.
+
+        Raises
+        ------
+        GeneratorError
+            If the wrapped generator has none (``calib.video_lut.load_curves`` then puts a
+            :class:`drivers.generators.calibrated.SoftwareVideoLUT` under this layout).
+        """
+        if not isinstance(self.generator, VideoLUTLoader):
+            raise GeneratorError(
+                f"{self.generator!r} has no video LUT: apply the curves in software "
+                "(drivers.generators.calibrated.SoftwareVideoLUT)"
+            )
+        self.generator.load_video_lut(curves)
+
+    @property
+    def video_lut_description(self) -> str:
+        """Get how the wrapped generator applies curves (``none`` if it cannot)."""
+        return str(getattr(self.generator, "video_lut_description", "none"))
 
     def close(self) -> None:
         """Close the wrapped generator."""

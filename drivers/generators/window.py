@@ -10,6 +10,8 @@ window's close button stop the run at the next patch.
 
 Code values go to the X server as they are (no colour management, no dithering), so the
 window shows 8-bit values exactly on a 24-bit screen and 10-bit values on a 30-bit one.
+Calibration curves (:meth:`WindowPatternGenerator.load_video_lut`) go into the screen's
+RandR gamma ramps (:mod:`drivers.screen.randr`); closing the generator restores them.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import re
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from drivers.base import Closing
 from drivers.generators.registry import GeneratorDisconnected, GeneratorError, GeneratorOptionError
@@ -36,6 +38,12 @@ __all__ = [
     "parse_geometry",
     "patch_rectangle",
 ]
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from drivers.screen.randr import GammaRampLoader
 
 log = logging.getLogger(__name__)
 
@@ -108,6 +116,9 @@ class _Shown:
 class WindowPatternGenerator(Closing):
     """Show patches in a local Tk window; meets :class:`drivers.base.PatternGenerator`.
 
+    Also a :class:`drivers.base.VideoLUTLoader`: :meth:`load_video_lut` puts curves in the
+    gamma ramps of the window's X screen, and :meth:`close` restores the ramps found.
+
     Parameters
     ----------
     fullscreen
@@ -123,6 +134,9 @@ class WindowPatternGenerator(Closing):
         Window title.
     timeout_s
         How long opening the window and drawing a patch may take, s.
+    output
+        The RandR output whose gamma ramps :meth:`load_video_lut` sets (``"HDMI-1"``);
+        ``None``: every output of the screen.
 
     Attributes
     ----------
@@ -148,6 +162,7 @@ class WindowPatternGenerator(Closing):
         geometry: str | None = None,
         title: str = "tristim patches",
         timeout_s: float = 10.0,
+        output: str | None = None,
     ) -> None:
         if not (math.isfinite(timeout_s) and timeout_s > 0):
             raise GeneratorOptionError(f"timeout_s must be > 0, got {timeout_s!r}")
@@ -159,6 +174,8 @@ class WindowPatternGenerator(Closing):
         self.area: tuple[int, int, int, int] = (0, 0, 0, 0)
         self.bits_per_channel = 8
         self.shown = 0
+        self.output = output
+        self._ramps: GammaRampLoader | None = None
         self._user_closed = threading.Event()
         self._closed = False
         self._commands: queue.Queue[Any] = queue.Queue()
@@ -356,14 +373,50 @@ class WindowPatternGenerator(Closing):
             raise WindowError(f"the patch window cannot draw: {done['error']}")
         self.shown += 1
 
+    def load_video_lut(self, curves: NDArray[np.float64] | None) -> None:
+        """Load curves ``(N, 3)`` into the screen's gamma ramps (``None``: linear ramps).
+
+        The first call saves the ramps found; :meth:`close` writes them back (and so do
+        SIGTERM, SIGHUP and the interpreter's exit until then).
+
+        Raises
+        ------
+        WindowClosed
+            If the generator was closed.
+        drivers.screen.NotSupportedHere
+            Off X11 or without RandR 1.2.
+        drivers.screen.ScreenError
+            For an output the screen does not have, or ramps the server refuses.
+        """
+        if self._closed:
+            raise WindowClosed("the patch window is closed")
+        if self._ramps is None:
+            from drivers.screen.randr import GammaRampLoader
+
+            self._ramps = GammaRampLoader(display_name=self.screen, output=self.output)
+        self._ramps.load(curves)
+
+    @property
+    def video_lut_description(self) -> str:
+        """Get ``X11 gamma ramps of output NAME on SCREEN``."""
+        if self._ramps is not None:
+            return self._ramps.description
+        which = f"output {self.output}" if self.output else "the outputs"
+        return f"X11 gamma ramps of {which} on {self._screen_name()}"
+
     def close(self) -> None:
-        """Destroy the window; the screen shows again what was under it."""
+        """Destroy the window and restore the gamma ramps; the screen is as it was."""
         if self._closed:
             return
         self._closed = True
-        self._commands.put(None)
-        if threading.current_thread() is not self._thread:
-            self._thread.join(self.timeout_s)
+        try:
+            self._commands.put(None)
+            if threading.current_thread() is not self._thread:
+                self._thread.join(self.timeout_s)
+        finally:
+            ramps, self._ramps = self._ramps, None
+            if ramps is not None:
+                ramps.close()
 
 
 def _tk_colour(codes: tuple[int, int, int], bits: int) -> str:

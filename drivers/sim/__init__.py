@@ -60,6 +60,7 @@ def make_simulation(
     *,
     seed: int = 0,
     bit_depth: int = 8,
+    video_lut_bits: int = 16,
     clock: Clock | None = None,
     colorimeter_kwargs: Mapping[str, Any] | None = None,
     **display_kwargs: Any,
@@ -74,6 +75,8 @@ def make_simulation(
         Seed of the colorimeter's noise.
     bit_depth
         Panel bit depth.
+    video_lut_bits
+        Output depth of the display's video LUT (the generator's ``load_video_lut``).
     clock
         Shared clock; defaults to a new :class:`SimulatedClock` starting at 0 s.
     colorimeter_kwargs
@@ -104,7 +107,13 @@ def make_simulation(
     from drivers.sim.generator import SimulatedPatternGenerator
 
     shared_clock: Clock = clock if clock is not None else SimulatedClock()
-    display = SimulatedDisplay(preset, bit_depth=bit_depth, clock=shared_clock, **display_kwargs)
+    display = SimulatedDisplay(
+        preset,
+        bit_depth=bit_depth,
+        video_lut_bits=video_lut_bits,
+        clock=shared_clock,
+        **display_kwargs,
+    )
     colorimeter = SimulatedColorimeter(
         display, seed=seed, clock=shared_clock, **dict(colorimeter_kwargs or {})
     )

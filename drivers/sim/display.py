@@ -23,6 +23,7 @@ from drivers.sim.patch import (
     quantise_code_values,
 )
 from drivers.sim.presets import DISPLAY_PRESETS, DisplayPreset
+from drivers.sim.video_lut import VideoLUTStage
 
 __all__ = [
     "CodeValueClippedWarning",
@@ -86,6 +87,8 @@ class SimulatedDisplay:
         A key of :data:`drivers.sim.presets.DISPLAY_PRESETS` or a :class:`DisplayPreset`.
     bit_depth
         Bits per channel of the panel; input code values are rounded to this depth first.
+    video_lut_bits
+        Output depth of the video LUT (:meth:`load_video_lut`), 1..16.
     clock
         Time source for the settle transient; defaults to a new :class:`SimulatedClock`.
     pipeline_delay_s
@@ -104,6 +107,8 @@ class SimulatedDisplay:
         The :class:`DisplayPreset` in use.
     bit_depth
         Panel bit depth.
+    video_lut
+        The :class:`~drivers.sim.video_lut.VideoLUTStage` (its ``curves`` and ``bits``).
     clock
         The clock.
     pipeline_delay_s
@@ -113,7 +118,11 @@ class SimulatedDisplay:
 
     Notes
     -----
-    Per colour, in this order: quantisation to ``bit_depth``; the toe
+    Per colour, in this order: quantisation to ``bit_depth``; with curves loaded
+    (:meth:`load_video_lut`), the video LUT as a GPU gamma table feeds a panel: the curves
+    linearly interpolated at that quantised code value, the result quantised to
+    ``video_lut_bits``, and that reaches the panel (no further rounding to ``bit_depth``);
+    the toe
     V' = max(V − toe, 0) / (1 − toe); the per-channel tone curve to a linear drive d in
     [0, 1] (gain-offset-gamma, or the ITU-R BT.1886 Annex 1 shape normalised per channel);
     channel interaction d'_i = d_i (1 − Σ_j K_ij d_j); with a white sub-pixel, w = min(d')
@@ -124,6 +133,9 @@ class SimulatedDisplay:
     After :meth:`show` the panel keeps emitting the old light for ``pipeline_delay_s``, then
     relaxes exponentially toward the new steady state with the rise time constant when the
     luminance goes up and the fall one when it goes down.
+
+    The truth (:meth:`XYZ_cd_m2`, :meth:`linear_drive`) goes through the loaded curves
+    unless asked not to (``through_video_lut=False``: the native display).
     """
 
     def __init__(
@@ -131,6 +143,7 @@ class SimulatedDisplay:
         preset: str | DisplayPreset = "ips",
         *,
         bit_depth: int = 8,
+        video_lut_bits: int = 16,
         clock: Clock | None = None,
         pipeline_delay_s: float = 0.0,
         response_time_s: float | None = None,
@@ -140,6 +153,7 @@ class SimulatedDisplay:
         self.name = self.preset.name
         check_bit_depth(bit_depth)
         self.bit_depth = int(bit_depth)
+        self.video_lut = VideoLUTStage(video_lut_bits)
         self.clock: Clock = clock if clock is not None else SimulatedClock()
         if not (math.isfinite(pipeline_delay_s) and pipeline_delay_s >= 0.0):
             raise ValueError(f"pipeline_delay_s must be finite and >= 0, got {pipeline_delay_s}")
@@ -182,22 +196,43 @@ class SimulatedDisplay:
 
     # -- steady-state physics ------------------------------------------------------------
 
-    def linear_drive(self, RGB: ArrayLike) -> np.ndarray:
+    def load_video_lut(self, curves: ArrayLike | None) -> None:
+        """Load curves ``(N, 3)`` into the video LUT (``None``: none); the panel follows.
+
+        What is shown changes at once, as a GPU gamma table change does (after the
+        pipeline delay, with the panel's response).
+
+        Raises
+        ------
+        drivers.curves.CurvesError
+            For curves that are not (N, 3), on [0, 1] and non-decreasing.
+        """
+        self.video_lut.load(curves)
+        self.show_patch(self._shown)
+
+    def _panel_codes(
+        self, RGB: ArrayLike, name: str = "RGB", through_video_lut: bool = True
+    ) -> np.ndarray:
+        V = quantise_code_values(as_code_values(RGB, name), self.bit_depth)
+        return self.video_lut.apply(V) if through_video_lut else V
+
+    def linear_drive(self, RGB: ArrayLike, *, through_video_lut: bool = True) -> np.ndarray:
         """Return the effective linear channel drives for normalised code values.
 
         Parameters
         ----------
         RGB
             Normalised code values ``(..., 3)`` in [0, 1] (clipped), quantised to
-            :attr:`bit_depth` here.
+            :attr:`bit_depth` here, then through the video LUT.
+        through_video_lut
+            ``False`` leaves the loaded curves out (the native display).
 
         Returns
         -------
         numpy.ndarray
             Linear drives ``(..., 3)`` in [0, 1] after toe, tone curve and crosstalk.
         """
-        V = quantise_code_values(as_code_values(RGB), self.bit_depth)
-        return self._drive(V)
+        return self._drive(self._panel_codes(RGB, through_video_lut=through_video_lut))
 
     def _drive(self, V: np.ndarray) -> np.ndarray:
         p = self.preset
@@ -226,6 +261,7 @@ class SimulatedDisplay:
         *,
         window_percent: float = 100.0,
         background: ArrayLike = (0.0, 0.0, 0.0),
+        through_video_lut: bool = True,
     ) -> np.ndarray:
         """Return the noise-free steady-state absolute XYZ of a patch (the truth).
 
@@ -233,12 +269,15 @@ class SimulatedDisplay:
         ----------
         RGB
             Normalised code values ``(..., 3)`` in [0, 1]; values outside are clipped (with a
-            :class:`CodeValueClippedWarning`); quantised to :attr:`bit_depth`.
+            :class:`CodeValueClippedWarning`); quantised to :attr:`bit_depth`, then through
+            the loaded video LUT (see the class Notes).
         window_percent
             Patch area, percent of the screen; only matters with ABL.
         background
             Normalised code values ``(..., 3)`` around the patch (broadcasts with ``RGB``);
             only matters with ABL.
+        through_video_lut
+            ``False`` leaves the loaded curves out (the native display).
 
         Returns
         -------
@@ -259,12 +298,8 @@ class SimulatedDisplay:
         250.0
         """
         area_fraction = check_window_percent(window_percent) / 100.0
-        V = quantise_code_values(as_code_values(RGB), self.bit_depth)
-        V_background = quantise_code_values(
-            as_code_values(background, "background"), self.bit_depth
-        )
-        d = self._drive(V)
-        d_background = self._drive(V_background)
+        d = self._drive(self._panel_codes(RGB, through_video_lut=through_video_lut))
+        d_background = self._drive(self._panel_codes(background, "background", through_video_lut))
         if self.preset.white_subpixel:
             w = d.min(axis=-1, keepdims=True)
             XYZ = (d - w) @ self._primaries_cd_m2.T + w * self._white_subpixel_XYZ_cd_m2
