@@ -133,12 +133,41 @@ def _curve_summary(curve: object) -> dict[str, Any]:
     return {"type": None, "text": "not a curve this reader decodes (kept raw)"}
 
 
+def _vcgt_summary(vcgt: Any) -> dict[str, Any]:
+    """Say what a ``vcgt`` holds: entries, each channel's range, identity, monotone."""
+    from profiles.icc.vcgt import first_decrease
+
+    low, high = vcgt.curves.min(axis=0), vcgt.curves.max(axis=0)
+    ranges = ", ".join(f"{c} {lo:.4f}-{hi:.4f}" for c, lo, hi in zip("RGB", low, high))
+    form = "formula, sampled to" if vcgt.formula is not None else "table,"
+    text = f"{form} {vcgt.entries} entries ({8 * vcgt.entry_size}-bit): {ranges}"
+    if vcgt.is_identity:
+        text += ", identity (loading it changes nothing)"
+    falls = first_decrease(vcgt.curves)
+    if falls is not None:
+        text += f", NOT monotone ({'RGB'[falls[1]]} falls at entry {falls[0]})"
+    return {
+        "entries": vcgt.entries,
+        "entry_bits": 8 * vcgt.entry_size,
+        "formula": None if vcgt.formula is None else [list(f) for f in vcgt.formula],
+        "min": _numbers(low),
+        "max": _numbers(high),
+        "identity": vcgt.is_identity,
+        "monotone": falls is None,
+        "text": text,
+    }
+
+
 def _tag_summary(value: object) -> tuple[str, Any]:
     """Return (one-line text, JSON value) for a decoded tag value."""
     import numpy as np
 
     from profiles.icc.curves import ParametricCurve, TabulatedCurve
+    from profiles.icc.vcgt import VideoCardGamma
 
+    if isinstance(value, VideoCardGamma):
+        summary = _vcgt_summary(value)
+        return summary["text"], summary
     if isinstance(value, str):
         text = value if len(value) <= 70 else value[:67] + "..."
         return json.dumps(text, ensure_ascii=False), value
@@ -184,6 +213,8 @@ def describe_profile(profile: Any, *, path: str | None = None) -> dict[str, Any]
     info["luminance_cd_m2"] = profile.luminance_cd_m2
     info["colorants"] = _colorants(profile, chad_inverse)
     info["trc"] = _trcs(profile)
+    vcgt = profile.tags.get("vcgt")
+    info["vcgt"] = None if isinstance(vcgt, bytes | None) else _vcgt_summary(vcgt)
     info["is_matrix_trc"] = profile.is_matrix_trc
     info["unknown_tags"] = [
         {"signature": row["signature"], "type": row["type"], "size": row["size"]}
@@ -366,6 +397,8 @@ def format_profile_report(info: dict[str, Any]) -> str:
     if info["trc"]:
         for channel, item in info["trc"].items():
             row(f"{channel} TRC", item["text"])
+    if info.get("vcgt") is not None:
+        row("Calibration (vcgt)", info["vcgt"]["text"])
     lines.append("")
 
     lines.append(f"Tags ({len(info['tags'])})")

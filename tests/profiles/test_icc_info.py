@@ -32,8 +32,9 @@ def written(tmp_path_factory) -> Path:
         luminance_cd_m2=123.4,
         description="Info test display",
         created=dt.datetime(2024, 1, 2, 3, 4, 5, tzinfo=dt.UTC),
+        vcgt=0.02 + 0.96 * np.linspace(0, 1, 256)[:, None] ** np.array([1.0, 0.95, 1.05]),
     )
-    profile.tags["vcgt"] = b"vcgt" + bytes(4) + bytes(10)
+    profile.tags["priv"] = b"priv" + bytes(4) + bytes(10)
     return write_profile(profile, tmp_path_factory.mktemp("info") / "display.icc")
 
 
@@ -52,7 +53,10 @@ def test_info_on_a_written_profile(written):
     # The D65 white, un-adapted through chad⁻¹, and the sRGB red primary's xy.
     assert "Display white (chad⁻¹)  XYZ 0.9505 1.0000 1.0890   xy 0.3127 0.3290" in out
     assert "R colorant (chad⁻¹)     XYZ 0.4124 0.2126 0.0193   xy 0.6401 0.3300" in out
-    assert "'vcgt' 'vcgt'       18 bytes  kept raw" in out
+    vcgt = "table, 256 entries (16-bit): R 0.0200-0.9800, G 0.0200-0.9800, B 0.0200-0.9800"
+    assert f"Calibration (vcgt)      {vcgt}\n" in out
+    assert f"'vcgt' 'vcgt'     1554 bytes  {vcgt}\n" in out
+    assert "'priv' 'priv'       18 bytes  kept raw" in out
 
 
 def test_info_json(written):
@@ -65,7 +69,12 @@ def test_info_json(written):
     assert info["trc"]["R"]["function_type"] == 0
     assert info["trc"]["B"]["entries"] == 4096
     assert info["colorants"]["G"]["xy"] == pytest.approx([0.30, 0.60], abs=1e-4)
-    assert info["unknown_tags"] == [{"signature": "vcgt", "type": "vcgt", "size": 18}]
+    assert info["unknown_tags"] == [{"signature": "priv", "type": "priv", "size": 18}]
+    vcgt = info["vcgt"]
+    assert (vcgt["entries"], vcgt["entry_bits"], vcgt["formula"]) == (256, 16, None)
+    assert vcgt["min"] == pytest.approx([0.02] * 3, abs=0.5 / 65535)
+    assert vcgt["max"] == pytest.approx([0.98] * 3, abs=0.5 / 65535)
+    assert (vcgt["identity"], vcgt["monotone"]) == (False, True)
     assert info["problems"] == []
 
 
@@ -79,6 +88,7 @@ def test_info_on_argyll_srgb():
     assert "2.2.0" in result.stdout
     assert "tabulated, 1024 entries" in result.stdout
     assert "'arts' 'sf32'" in result.stdout  # an ArgyllCMS private tag, kept raw
+    assert "vcgt" not in result.stdout  # ArgyllCMS's sRGB carries no calibration
 
 
 @pytest.mark.parametrize(
