@@ -396,7 +396,7 @@ def profile_file(measurements: Path, output: Path, fit: FitSpec) -> CalibrationR
     that ``profcheck`` and our figures agree; the held-out figures are k-fold
     cross-validated.
     """
-    from calib.fit import file_scale_readings, fit_readings
+    from calib.fit import calibration_vcgt, file_scale_readings, fit_readings
     from profiles.argyll import read_ti3
 
     ti3 = read_ti3(measurements)
@@ -405,6 +405,7 @@ def profile_file(measurements: Path, output: Path, fit: FitSpec) -> CalibrationR
         result = fit_readings(
             ti3.RGB,
             XYZ,
+            vcgt=calibration_vcgt(ti3.calibration),
             model=fit.model,
             seed=fit.seed,
             white_XYZ_cd_m2=white,

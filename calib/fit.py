@@ -9,7 +9,7 @@ cross-validation.
 from __future__ import annotations
 
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,7 +29,10 @@ from calib.verify import (
     select_model,
 )
 
-__all__ = ["CV_FOLDS", "file_scale_readings", "fit_readings"]
+if TYPE_CHECKING:
+    from profiles.icc.vcgt import VideoCardGamma
+
+__all__ = ["CV_FOLDS", "calibration_vcgt", "file_scale_readings", "fit_readings"]
 
 CV_FOLDS = 5
 
@@ -45,6 +48,7 @@ def fit_readings(
     white_XYZ_cd_m2: NDArray[np.float64] | None = None,
     description: str | None = None,
     icc_version: int = 2,
+    vcgt: VideoCardGamma | None = None,
 ) -> FitResult:
     """Fit ``model`` (or choose one with ``auto``) and measure its held-out error.
 
@@ -54,7 +58,9 @@ def fit_readings(
     fitted to all readings. ``white_XYZ_cd_m2`` is the white the readings are
     relative to (the brightest white patch by default). With ``description``
     the ICC profile is built too, and the self-fit and verification figures
-    are those of the profile as encoded.
+    are those of the profile as encoded; ``vcgt`` (a
+    :class:`~profiles.icc.vcgt.VideoCardGamma`, e.g. from :func:`calibration_vcgt`)
+    is the calibration the readings were taken through, embedded as its ``vcgt`` tag.
 
     Raises
     ------
@@ -88,6 +94,8 @@ def fit_readings(
     if description is not None:
         text = description.replace("{model}", fitted.method)
         profile = fitted.to_icc_profile(description=text, version=icc_version)
+        if vcgt is not None:
+            profile.tags["vcgt"] = vcgt
         scored = ProfileAsModel.from_written(profile, fitted.white_XYZ_cd_m2[1]) or fitted
     fit_stats = delta_E_statistics(fit_delta_E(scored, RGB, XYZ_cd_m2, white))
     if verify_RGB is not None and verify_XYZ_cd_m2 is not None and len(verify_RGB):
@@ -126,6 +134,34 @@ def _passed_on(records: list[warnings.WarningMessage], noted: set[str]) -> tuple
                 added.append(f"{record.category.__name__}: {message}")
             warnings.warn(record.message, record.category, stacklevel=3)
     return tuple(added)
+
+
+def calibration_vcgt(calibration: NDArray[np.float64] | None) -> VideoCardGamma | None:
+    """Return a measurement file's ``CAL`` table as the ``vcgt`` of its profile, or None.
+
+    ``calibration`` is :attr:`profiles.argyll.Ti3.calibration` (columns ``RGB_I, R, G,
+    B``, as ``dispread -k`` writes the video LUT in effect); the table keeps its own
+    entry count, resampled onto evenly spaced inputs if its ``RGB_I`` are not.
+
+    Raises
+    ------
+    CalibError
+        If the curves cannot be a ``vcgt``: falling somewhere (a video card would show
+        a falling ramp), or more than 65535 entries.
+    """
+    from profiles.argyll.cal import Cal
+    from profiles.errors import FileFormatError
+    from profiles.icc.vcgt import VideoCardGamma, check_monotone
+
+    if calibration is None:
+        return None
+    cal = Cal(calibration[:, 0], calibration[:, 1:])
+    try:
+        curves = cal.resampled()
+        check_monotone(curves, "its CAL table")
+        return VideoCardGamma(curves)
+    except FileFormatError as exc:
+        raise CalibError(f"{exc}; it cannot be embedded as the profile's vcgt") from None
 
 
 def file_scale_readings(ti3: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
