@@ -80,33 +80,18 @@ def read_verified_profile(path: Path) -> ICCProfile:
     return profile
 
 
-class _CurvesInSoftware:
-    """Show each patch through calibration curves, quantised to the link's bit depth."""
+def _with_curves(
+    generator: PatternGenerator, curves: NDArray[np.float64], name: str
+) -> PatternGenerator:
+    """The generator with the profile's curves loaded (video LUT, X11 ramps or in software)."""
+    from calib.video_lut import load_curves
+    from drivers.curves import CurvesError
+    from drivers.generators.calibrated import max_bit_depth
 
-    def __init__(self, generator: PatternGenerator, curves: NDArray[np.float64], bits: int):
-        self._generator = generator
-        self._curves = np.asarray(curves, dtype=np.float64)
-        self._levels = float(2**bits - 1)
-
-    def show(self, RGB: tuple[float, float, float], **options: Any) -> None:
-        grid = np.linspace(0.0, 1.0, len(self._curves))
-        shown = [np.interp(v, grid, self._curves[:, i]) for i, v in enumerate(RGB)]
-        quantised = tuple(float(np.round(v * self._levels) / self._levels) for v in shown)
-        self._generator.show(quantised, **options)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._generator, name)
-
-
-def _with_curves(generator: PatternGenerator, curves: Any, bits: int) -> PatternGenerator:
-    """The generator with the profile's curves loaded (video LUT, ramps or in software)."""
-    curves = np.asarray(curves, dtype=np.float64)
     try:
-        from calib.video_lut import load_curves
-    except ImportError:  # before calib.video_lut lands: the curves in software
-        return _CurvesInSoftware(generator, curves, bits)  # type: ignore[return-value]
-    loaded: PatternGenerator = load_curves(generator, curves, link_bits=bits)
-    return loaded
+        return load_curves(generator, curves, link_bits=max_bit_depth(generator))
+    except CurvesError as exc:
+        raise CalibError(f"{name}: its vcgt cannot be loaded: {exc}") from None
 
 
 def _measured_chart(chart: Chart, RGB_sent: NDArray[np.float64]) -> tuple[NDArray, list[str]]:
@@ -211,15 +196,18 @@ def verify_profile(
         devices, timing = open_devices(device_spec, ask=ask)
     else:
         timing = Timing(settle_time_s=device_spec.settle_time_s or DEFAULT_SETTLE_S)
-    curves = getattr(profile, "vcgt", None)
+    curves = profile.vcgt
     notes: list[str] = []
     journal_path = spec.journal_path
     with contextlib.ExitStack() as cleanup:
         cleanup.callback(devices.close)
         if curves is not None:
-            devices.generator = _with_curves(devices.generator, curves, device_spec.bit_depth)
+            from calib.video_lut import describe
+
+            devices.generator = _with_curves(devices.generator, curves, str(spec.profile))
             notes.append(
-                f"Calibration    the profile's vcgt curves ({len(curves)} entries) applied"
+                f"Calibration    the profile's vcgt ({len(curves)} entries) loaded: "
+                f"{describe(devices.generator)}"
             )
         keywords = {
             "TRISTIM_VERIFY": json.dumps(
@@ -238,11 +226,6 @@ def verify_profile(
     extra = len(RGB) - len(chart)
     white = XYZ[:extra][np.all(RGB[:extra] >= 1 - 1e-6, axis=1)]
     black = XYZ[:extra][np.all(RGB[:extra] <= 1e-6, axis=1)]
-    if expected.out_of_gamut.any():
-        notes.append(
-            f"Out of gamut   {int(expected.out_of_gamut.sum())} of {len(chart)} patches cannot "
-            f"be shown by the display: their RGB was clipped"
-        )
     return build_report(
         names=chart.patch_names,
         chart_RGB=chart.RGB,
