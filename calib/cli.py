@@ -23,6 +23,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "Measure the display, fit a model, write an ICC profile, report.",
     ),
     "measure": ("calib.commands.measure", "Measure a chart (.ti1) into a .ti3, like dispread."),
+    "verify": (
+        "calib.commands.verify",
+        "Verify a profile: measure a chart, ΔE against the profile or a reference, pass/fail.",
+    ),
     "profile": ("calib.commands.profile", "Build an ICC profile from a .ti3 measurement file."),
     "gamut": ("calib.commands.gamut", "Gamut coverage and volume of a profile against references."),
     "tradeoff": (
@@ -34,6 +38,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "read": ("calib.commands.read", "Take spot readings with a colorimeter (XYZ, xyY, CCT)."),
     "sim": ("calib.commands.sim", "Serve a simulated instrument on a pseudo-terminal."),
     "latency": ("calib.commands.latency", "Measure the display's update delay and settle time."),
+    "load": ("calib.commands.load", "Load calibration curves into the X11 gamma ramps."),
+    "install": ("calib.commands.install", "Install a profile as the X screen's display profile."),
 }
 
 
