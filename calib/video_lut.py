@@ -8,15 +8,18 @@ for Resolve, PGenerator and manual). :func:`describe` says which.
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import TYPE_CHECKING
 
+from calib.errors import CalibError
 from drivers.base import PatternGenerator, VideoLUTLoader
 
 if TYPE_CHECKING:
     import numpy as np
     from numpy.typing import NDArray
 
-__all__ = ["describe", "load_curves"]
+__all__ = ["describe", "load_curves", "read_curves"]
 
 
 def load_curves(
@@ -86,3 +89,45 @@ def describe(generator: PatternGenerator) -> str:
     if isinstance(text, str) and text != "none":
         return text
     return "none (code values shown as given)"
+
+
+def read_curves(path: str | os.PathLike[str]) -> NDArray[np.float64]:
+    """Return the calibration curves of an ICC profile (its ``vcgt``) or a ``.cal``.
+
+    An ICC profile is told by its ``acsp`` signature, anything else is read as an
+    ArgyllCMS ``.cal``; ``.cal`` curves are resampled to evenly spaced inputs.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(N, 3)`` on [0, 1], non-decreasing.
+
+    Raises
+    ------
+    CalibError
+        For a missing file, or a profile without a ``vcgt``.
+    profiles.errors.FileFormatError, drivers.curves.CurvesError
+        For a malformed file or curves (wrong count, falling, outside [0, 1]); the
+        message names the file.
+    """
+    from drivers.curves import check_curves
+
+    file = Path(path)
+    try:
+        with file.open("rb") as stream:
+            head = stream.read(40)
+    except FileNotFoundError:
+        raise CalibError(f"{file}: no such file") from None
+    except IsADirectoryError:
+        raise CalibError(f"{file}: is a directory, not a profile or .cal") from None
+    if head[36:40] == b"acsp":
+        from profiles.icc.profile import read_profile
+
+        curves = read_profile(file).vcgt
+        if curves is None:
+            raise CalibError(f"{file}: the profile has no calibration curves (no vcgt tag)")
+    else:
+        from profiles.argyll import read_cal
+
+        curves = read_cal(file, require_monotone=True).resampled()
+    return check_curves(curves, str(file))
