@@ -47,6 +47,9 @@ OUT_OF_GAMUT_DE = 0.5
 #: outside [0, 1] (the s15Fixed16 colorants move the white by about 1e-5).
 _LINEAR_TOLERANCE = 1e-4
 
+#: Sent values this close to 0 or 1 are sent as 0 or 1 (a 16-bit step is 1.5e-5).
+_SNAP = 2e-5
+
 #: Gauss-Newton steps of the numerical inverse (each a forward pass and a Jacobian).
 _INVERSE_ITERATIONS = 30
 
@@ -239,4 +242,7 @@ def expected_patches(colour: ProfileColour, chart_RGB: ArrayLike, against: str) 
     expected = reference_RGB_to_PCS(against, chart_RGB)
     RGB, outside = colour.PCS_to_RGB(expected)
     RGB = np.clip(np.round(RGB, 7), 0.0, 1.0)
+    # the reference white and black are the display's (relative colorimetric): the
+    # s15Fixed16 colorants leave them a few 1e-6 off 1 and 0
+    RGB = np.where(RGB > 1 - _SNAP, 1.0, np.where(RGB < _SNAP, 0.0, RGB))
     return ExpectedPatches(RGB, expected, outside, reference_white_XYZ(against))
