@@ -137,13 +137,26 @@ def build_display_profile(
     colorants, white, luminance = _checked_colorimetry(colorants_XYZ, white_XYZ, luminance_cd_m2)
     curves = _checked_curves(curves)
     _check_text(version, description, copyright)
+    tags: dict[str, object] = {"desc": description, "cprt": copyright}
+    tags.update(_colorimetry_tags(version, colorants, white, curves, luminance))
+    if vcgt is not None:
+        tags["vcgt"] = _checked_vcgt(vcgt)
+    return _rgb_display_profile(version, created, tags)
+
+
+def _colorimetry_tags(
+    version: int,
+    colorants: NDArray[np.float64],
+    white: NDArray[np.float64],
+    curves: tuple[Curve, ...],
+    luminance: float,
+) -> dict[str, object]:
+    """Return ``wtpt``, ``chad``, the colorants adapted to D50, the TRCs and ``lumi``."""
     chad = matrix_chad_Bradford(white)
     if not np.all(np.isfinite(chad)):
         raise ProfileError(f"no chromatic adaptation from white {white.tolist()} to D50")
     colorants_D50 = chad @ colorants
-    tags: dict[str, object] = {
-        "desc": description,
-        "cprt": copyright,
+    return {
         "wtpt": PCS_ILLUMINANT_XYZ.copy() if version == 4 else white.copy(),
         "chad": chad.reshape(-1),
         "rXYZ": colorants_D50[:, 0].copy(),
@@ -154,9 +167,6 @@ def build_display_profile(
         "bTRC": curves[2],
         "lumi": np.array([0.0, luminance, 0.0]),
     }
-    if vcgt is not None:
-        tags["vcgt"] = _checked_vcgt(vcgt)
-    return _rgb_display_profile(version, created, tags)
 
 
 def _checked_vcgt(vcgt: object) -> VideoCardGamma:
