@@ -279,7 +279,10 @@ def _calibration(report: VerificationReport) -> str:
             x_range=(0.0, 1.0),
             y_range=(0.0, 1.0),
         )
-        parts.append(f"<figure>{chart}<figcaption>The calibration curves.</figcaption></figure>")
+        parts.append(
+            f'<div class="charts"><figure>{chart}<figcaption>The calibration curves (video '
+            "LUT).</figcaption></figure></div>"
+        )
     parts.append("</section>")
     return "".join(parts)
 
