@@ -1,5 +1,6 @@
 """``.cal`` files: target keywords, faults named by line, the loader's monotone check,
-``applycal`` reading our curves, and a ``.ti3``'s CAL table becoming the profile's vcgt.
+``applycal`` and ``iccvcgt`` reading our curves (and ``iccvcgt`` our vcgt), and a
+``.ti3``'s CAL table becoming the profile's vcgt.
 
 ``dispwin`` is no referee here: under Xvfb (ArgyllCMS 2.3.1, Debian 12) it says
 "Calibration set" but what it reads back (``dispwin -s``) is by turns unchanged, garbage
@@ -205,3 +206,43 @@ def test_calib_profile_refuses_a_falling_cal_table_in_one_line(tmp_path):
     assert lines[0].startswith(f"calib: error: {ti3}: its CAL table: calibration curve G falls")
     assert "cannot be embedded as the profile's vcgt" in lines[0]
     assert not (tmp_path / "f.icc").exists()
+
+
+@pytest.mark.argyll
+def test_iccvcgt_moves_curves_between_our_cal_and_our_profile(tmp_path):
+    iccvcgt = require_tool("iccvcgt")
+    colorants = np.array(
+        [[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]
+    )
+    profile = build_display_profile(
+        colorants_XYZ=colorants,
+        white_XYZ=colorants.sum(axis=1),
+        curves=[ParametricCurve(0, (2.2,))] * 3,
+        luminance_cd_m2=100.0,
+        description="iccvcgt",
+        version=2,
+        vcgt=curves(1024),
+    )
+    ours = write_profile(profile, tmp_path / "ours.icc")
+    cal = write_cal(tmp_path / "t.cal", curves(256), extra_keywords=cal_target_keywords(gamma=2.2))
+
+    def run(*args: str) -> None:
+        result = subprocess.run(
+            [iccvcgt, *args],
+            capture_output=True,
+            text=True,
+            timeout=30,
+            stdin=subprocess.DEVNULL,
+            check=False,
+        )
+        assert result.returncode == 0, result.stdout + result.stderr
+
+    run("-x", str(ours), str(tmp_path / "extracted.cal"))  # ArgyllCMS reads our vcgt
+    extracted = read_cal(tmp_path / "extracted.cal")
+    assert extracted.curves.shape == (1024, 3)
+    np.testing.assert_allclose(extracted.curves, read_profile(ours).vcgt, atol=1e-5)  # %g text
+    run("-i", str(ours), str(cal), str(tmp_path / "inserted.icc"))  # ... and our .cal
+    inserted = read_profile(tmp_path / "inserted.icc")
+    assert inserted.vcgt is not None and inserted.vcgt.shape == (256, 3)
+    # ArgyllCMS's rounding to 16 bits, of values our .cal holds to 8 decimals.
+    assert np.max(np.abs(inserted.vcgt - read_cal(cal).curves)) <= HALF_STEP + 1e-8
