@@ -11,6 +11,7 @@ This module only orchestrates: each step lives in the module named.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,6 +24,7 @@ from numpy.typing import NDArray
 from calib.devices import Devices, open_devices
 from calib.errors import CalibError
 from calib.journal import (
+    calibration_json,
     check_journal_matches,
     create_journal,
     finishing_hint,
@@ -60,6 +62,7 @@ def measure(
     against a served simulator); given devices are driven with ``--settle`` (or the
     journal's timing), without a latency measurement.
     """
+    specs.calibration.check()
     if specs.journal.resume is not None and _finished(specs.journal.resume):
         return _from_finished_journal(specs)
     with contextlib.ExitStack() as cleanup:  # until measuring takes over the closing
@@ -77,11 +80,21 @@ def measure(
             journal = _new_journal(start, devices, timing)
         cleanup.pop_all()
     specs = start.specs
+    calibration = None
+    if specs.calibration.active:
+        from calib.calibration.phase import calibrate_devices
+
+        with journalled(journal, devices, specs.journal, finish=False):
+            calibration = calibrate_devices(
+                specs, devices, _runner(specs, devices, timing, journal), start.calibration_done
+            )
     if start.adaptive is not None:
-        return _measure_adaptive(
+        taken = _measure_adaptive(
             specs, devices, timing, start.adaptive, start.plan.spec, journal, start.done
         )
-    return _measure_plan(specs, devices, timing, start.plan, journal, start.done, progress)
+    else:
+        taken = _measure_plan(specs, devices, timing, start.plan, journal, start.done, progress)
+    return dataclasses.replace(taken, calibration=calibration)
 
 
 @dataclass(frozen=True)
@@ -93,6 +106,7 @@ class _Start:
     adaptive: AdaptiveSpec | None
     timing: Timing | None
     done: dict[str, MeasuredPatch]
+    calibration_done: dict[str, MeasuredPatch] = dataclasses.field(default_factory=dict)
 
 
 def _starting_point(specs: RunSpecs) -> _Start:
@@ -105,13 +119,17 @@ def _starting_point(specs: RunSpecs) -> _Start:
         state = read_resume_state(specs.journal.resume)
         specs = resumed_specs(specs, state, specs.journal.resume)
         plan_spec, adaptive, timing, done = state.plan, state.adaptive, state.timing, state.done
+    from calib.calibration.run import is_calibration_id
+
+    calibration_done = {k: v for k, v in done.items() if is_calibration_id(k)}
+    done = {k: v for k, v in done.items() if not is_calibration_id(k)}
     plan = make_plan(plan_spec)
     if adaptive is None:
         plan = _grown(plan, done)
         check_journal_matches(plan, done, specs.journal.path)
     else:
         adaptive.check()  # before anything opens or is written
-    return _Start(specs, plan, adaptive, timing, done)
+    return _Start(specs, plan, adaptive, timing, done, calibration_done)
 
 
 def _new_journal(start: _Start, devices: Devices, timing: Timing) -> Ti3Journal:
@@ -122,6 +140,8 @@ def _new_journal(start: _Start, devices: Devices, timing: Timing) -> Ti3Journal:
     }
     if start.adaptive is not None:
         keywords["TRISTIM_ADAPTIVE"] = start.adaptive.to_json()
+    if start.specs.calibration.active:
+        keywords["TRISTIM_CALIBRATION"] = calibration_json(start.specs.calibration)
     meter = devices.meter.identity
     return create_journal(start.specs.journal, instrument=meter, keywords=keywords)
 
@@ -154,7 +174,13 @@ def _from_finished_journal(specs: RunSpecs) -> Measurements:
         XYZ = np.array([done[i].reading.XYZ_cd_m2 for i in plan.sample_ids])
         result = None
     log.info("%s holds every reading: nothing to measure", path)
+    calibration = None
+    if start.specs.calibration.active:
+        from calib.calibration.phase import replay_calibration
+
+        calibration = replay_calibration(start.specs, start.calibration_done)
     return Measurements(
+        calibration=calibration,
         plan=plan,
         XYZ_cd_m2=XYZ,
         instrument=_instrument_of(path),
@@ -188,8 +214,15 @@ def _runner(
     specs: RunSpecs,
     devices: Devices,
     timing: Timing,
+    journal: Ti3Journal | None = None,
     on_reading: Callable[[MeasuredPatch], None] | None = None,
 ) -> Runner:
+    if journal is not None:
+        record_in = journal
+
+        def on_reading(patch: MeasuredPatch) -> None:
+            record_in.append(patch.sample_id, patch.RGB, patch.reading.XYZ_cd_m2)
+
     return Runner(
         devices.generator,
         devices.meter,
@@ -353,6 +386,7 @@ def _profiled(taken: Measurements, fit: FitSpec, output: Path) -> CalibrationRep
     plan, XYZ = taken.plan, taken.XYZ_cd_m2
     fit_mask, verify_mask = plan.mask("fit"), plan.mask("verify")
     measurements = output.with_suffix(".ti3")
+    curves = None if taken.calibration is None else taken.calibration.curves
     write_ti3(
         measurements,
         plan.RGB,
@@ -360,6 +394,7 @@ def _profiled(taken: Measurements, fit: FitSpec, output: Path) -> CalibrationRep
         sample_ids=plan.sample_ids,
         instrument=taken.instrument,
         description="tristim calibration measurements",
+        calibration=None if curves is None else _cal_rows(curves),
     )
     result = fit_readings(
         plan.RGB[fit_mask],
@@ -386,7 +421,13 @@ def _profiled(taken: Measurements, fit: FitSpec, output: Path) -> CalibrationRep
         ),
         measuring_time_s=taken.measuring_time_s,
         adaptive=None if taken.adaptive is None else taken.adaptive.summary(),
+        calibration=taken.calibration,
     )
+
+
+def _cal_rows(curves: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The curves as a ``CAL`` table's rows: the input, then R, G, B."""
+    return np.column_stack([np.linspace(0.0, 1.0, len(curves)), curves])
 
 
 def profile_file(measurements: Path, output: Path, fit: FitSpec) -> CalibrationReport:
@@ -432,6 +473,11 @@ def _written(result: FitResult, fit: FitSpec, output: Path, **report: Any) -> Ca
 
     if result.profile is None:
         raise ValueError("the fit was not asked for a profile (no description)")
+    calibration = report.get("calibration")
+    if calibration is not None:
+        from calib.calibration.outputs import with_calibration
+
+        report["cal_file"] = with_calibration(result.profile, calibration, output)
     write_profile(result.profile, output)
     gamut = gamut_report(output, references=fit.references)
     return CalibrationReport(fit=result.report, profile=output, gamut=gamut, **report)

@@ -25,7 +25,15 @@ from calib.errors import CalibError
 from calib.patches import Plan, PlanSpec
 from calib.records import Timing
 from calib.sequence import MeasuredPatch
-from calib.specs import SETUP_FIELDS, DeviceSpec, FitSpec, JournalSpec, RunSpecs, flag_of
+from calib.specs import (
+    SETUP_FIELDS,
+    CalibrationSpec,
+    DeviceSpec,
+    FitSpec,
+    JournalSpec,
+    RunSpecs,
+    flag_of,
+)
 from drivers.base import DriverError, Reading
 
 if TYPE_CHECKING:
@@ -39,6 +47,7 @@ __all__ = [
     "check_journal_matches",
     "create_journal",
     "finishing_hint",
+    "calibration_json",
     "fit_json",
     "journalled",
     "read_resume_state",
@@ -49,6 +58,17 @@ __all__ = [
 #: The FitSpec fields a journal's TRISTIM_FIT records: what the profile of a resumed run is
 #: built with (the seed is the devices').
 FIT_FIELDS = ("model", "icc_version", "description", "references")
+
+#: The CalibrationSpec fields a journal's TRISTIM_CALIBRATION records (calibrating runs).
+CALIBRATION_FIELDS = (
+    "calibration",
+    "white",
+    "luminance",
+    "tone",
+    "black_output",
+    "calibration_accuracy",
+    "calibration_budget",
+)
 
 #: The settle timing's keys in TRISTIM_SETUP.
 _TIMING_KEYS = ("settle_time_s", "settle_model")
@@ -65,6 +85,8 @@ class ResumeState:
     done: dict[str, MeasuredPatch]
     #: TRISTIM_FIT (None in journals written before it was kept).
     fit: dict[str, Any] | None = None
+    #: TRISTIM_CALIBRATION (None for a run that did not calibrate).
+    calibration: dict[str, Any] | None = None
 
 
 def setup_json(devices: DeviceSpec, timing: Timing) -> str:
@@ -80,6 +102,13 @@ def fit_json(fit: FitSpec) -> str:
     values = {name: getattr(fit, name) for name in FIT_FIELDS}
     values["references"] = list(fit.references)
     return json.dumps(values, sort_keys=True)
+
+
+def calibration_json(calibration: CalibrationSpec) -> str:
+    """Return the TRISTIM_CALIBRATION keyword: the target and stopping rule of the run."""
+    return json.dumps(
+        {name: getattr(calibration, name) for name in CALIBRATION_FIELDS}, sort_keys=True
+    )
 
 
 def read_resume_state(path: Path) -> ResumeState:
@@ -104,12 +133,20 @@ def read_resume_state(path: Path) -> ResumeState:
             "the journal was edited or is another tool's"
         )
     fit = _json_object(keywords, "TRISTIM_FIT", path) if "TRISTIM_FIT" in keywords else None
+    calibration = None
+    if "TRISTIM_CALIBRATION" in keywords:
+        calibration = _json_object(keywords, "TRISTIM_CALIBRATION", path)
+        unknown = sorted(set(calibration) - set(CALIBRATION_FIELDS))
+        if unknown:
+            raise CalibError(
+                f"{path}: TRISTIM_CALIBRATION has keys no tristim run writes ({', '.join(unknown)})"
+            )
     done: dict[str, MeasuredPatch] = {}
     for index, sample_id in enumerate(journal.sample_ids):
         X, Y, Z = (float(v) for v in journal.XYZ_cd_m2[index])
         reading = Reading((X, Y, Z), 0.0, 0.0, "journal")
         done[sample_id] = MeasuredPatch(index, sample_id, journal.RGB[index], reading)
-    return ResumeState(spec, adaptive, setup, _timing_of(setup, path), done, fit)
+    return ResumeState(spec, adaptive, setup, _timing_of(setup, path), done, fit, calibration)
 
 
 def _json_object(keywords: dict[str, str], name: str, path: Path) -> dict[str, Any]:
@@ -141,9 +178,20 @@ def resumed_specs(specs: RunSpecs, state: ResumeState, where: Path) -> RunSpecs:
         if isinstance(values.get("references"), list):
             values["references"] = tuple(values["references"])
         fit = _merged(specs.fit, FIT_FIELDS, values, specs.given, where, kind="TRISTIM_FIT")
+    calibration = dataclasses.replace(specs.calibration, calibration=False)
+    if state.calibration is not None:
+        calibration = _merged(
+            specs.calibration,
+            CALIBRATION_FIELDS,
+            state.calibration,
+            specs.given,
+            where,
+            kind="TRISTIM_CALIBRATION",
+        )
     seed = devices.seed
     return dataclasses.replace(
         specs,
+        calibration=calibration,
         devices=devices,
         plan=dataclasses.replace(specs.plan, seed=seed),
         fit=dataclasses.replace(fit, seed=seed),
@@ -290,20 +338,27 @@ def finishing_hint(spec: JournalSpec) -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def journalled(journal: Ti3Journal, devices: Devices, spec: JournalSpec) -> Iterator[None]:
+def journalled(
+    journal: Ti3Journal, devices: Devices, spec: JournalSpec, *, finish: bool = True
+) -> Iterator[None]:
     """Measure into ``journal``: finish it on success, close it and the devices always.
 
+    With ``finish`` False (a phase that more measuring follows) both stay open on success.
     A :class:`drivers.base.DriverError` (a meter that stops answering, a generator that
     drops) becomes a :class:`CalibError` that says where the readings are and how to resume.
     """
+    ok = False
     try:
         yield
-        journal.finish()
+        if finish:
+            journal.finish()
+        ok = True
     except DriverError as exc:
         raise CalibError(
             f"{exc}; the readings so far are in {spec.path}. Resume with: {spec.resume_hint()}"
         ) from exc
     finally:
-        with contextlib.suppress(Exception):
-            journal.close()
-        devices.close()
+        if finish or not ok:
+            with contextlib.suppress(Exception):
+                journal.close()
+            devices.close()

@@ -16,6 +16,7 @@ if TYPE_CHECKING:  # annotations only: the command line imports this before nump
     from numpy.typing import NDArray
 
     from calib.adaptive import AdaptiveResult
+    from calib.calibration.run import CalibrationResult
     from calib.model.base import DisplayModel
     from calib.patches import Plan
     from calib.specs import FitSpec
@@ -60,6 +61,8 @@ class Measurements:
     adaptive: AdaptiveResult | None = None
     #: The fit options the run was measured for (a resumed run's are its journal's).
     fit: FitSpec | None = None
+    #: The calibration phase (curves, figures), in a calibrating run.
+    calibration: CalibrationResult | None = None
 
 
 @dataclass(frozen=True)
@@ -149,6 +152,9 @@ class CalibrationReport:
     measuring_time_s: float | None = None
     adaptive: dict[str, Any] | None = None
     warnings: tuple[str, ...] = field(default=())
+    #: The calibration phase of a calibrating run, and the ``.cal`` written.
+    calibration: CalibrationResult | None = None
+    cal_file: Path | None = None
 
     @property
     def all_warnings(self) -> tuple[str, ...]:
@@ -171,5 +177,12 @@ class CalibrationReport:
             out["measuring_time_s"] = round(self.measuring_time_s, 2)
         if self.adaptive is not None:
             out["adaptive"] = self.adaptive
+        if self.calibration is not None:
+            out["calibration"] = self.calibration.to_json()
+            out["calibration"]["cal_file"] = str(self.cal_file)
+            out["readings"] = {
+                **self.calibration.readings,
+                "profile": self.patches.measured if self.patches.measured is not None else 0,
+            }
         out["gamut"] = self.gamut
         return out

@@ -23,13 +23,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from calib.errors import CalibError
+
 if TYPE_CHECKING:
     from calib.adaptive import AdaptiveSpec
+    from calib.calibration.targets import Target
     from calib.patches import PlanSpec
 
 __all__ = [
     "ADAPTIVE_BUDGET",
     "ADAPTIVE_VERIFY",
+    "CalibrationSpec",
     "DeviceSpec",
     "FitSpec",
     "JournalSpec",
@@ -190,6 +194,46 @@ class FitSpec:
             object.__setattr__(self, "description", readable(self.description))
 
 
+@dataclass(frozen=True)
+class CalibrationSpec:
+    """What the calibration aims at (``--white``, ``--luminance``, ``--tone``,
+    ``--black-output``) and when its refinement stops (``--calibration-accuracy``,
+    ``--calibration-budget``). ``calibration`` False (``--no-calibration``) profiles
+    the display as it is; the library's default, while the command's is to calibrate.
+    """
+
+    calibration: bool = False
+    white: str = "D65"
+    luminance: str = "native"
+    tone: str = "gamma-advertised:2.2"
+    black_output: float = 1.0
+    calibration_accuracy: float = 0.5
+    calibration_budget: int = 40
+
+    def target(self) -> Target:
+        """Return the parsed target (a :class:`calib.errors.CalibError` for a bad one)."""
+        from calib.calibration.targets import parse_target
+
+        return parse_target(self.white, self.luminance, self.tone, self.black_output)
+
+    @property
+    def active(self) -> bool:
+        """Whether the run calibrates (asked to, with a target that changes anything)."""
+        return self.calibration and self.target().calibrates
+
+    def check(self) -> None:
+        """Refuse a target or stopping rule that makes no sense, before anything is measured."""
+        if not self.calibration:
+            return
+        self.target()
+        if not (0.0 < self.calibration_accuracy <= 20.0):
+            raise CalibError(
+                f"--calibration-accuracy {self.calibration_accuracy:g}: must be above 0"
+            )
+        if self.calibration_budget < 0:
+            raise CalibError(f"--calibration-budget {self.calibration_budget}: must be 0 or more")
+
+
 def readable(text: str) -> str:
     """Return ``text`` with each byte that was not UTF-8 read as Latin-1.
 
@@ -213,6 +257,7 @@ class RunSpecs:
     journal: JournalSpec = field(default_factory=JournalSpec)
     plan: PlanChoice = field(default_factory=PlanChoice)
     fit: FitSpec = field(default_factory=FitSpec)
+    calibration: CalibrationSpec = field(default_factory=CalibrationSpec)
     #: The fields whose options were given on the command line (not defaults): a resume
     #: refuses one that conflicts with the journal's (:func:`calib.journal.resumed_specs`).
     given: frozenset[str] = frozenset()
@@ -244,6 +289,7 @@ def specs_from_options(
         "journal": {f.name for f in dataclasses.fields(JournalSpec)},
         "plan": {f.name for f in dataclasses.fields(PlanChoice)},
         "fit": {f.name for f in dataclasses.fields(FitSpec)},
+        "calibration": {f.name for f in dataclasses.fields(CalibrationSpec)},
     }
     values: dict[str, dict[str, Any]] = {name: {} for name in targets}
     for key, value in {**options, **overrides}.items():
@@ -258,6 +304,7 @@ def specs_from_options(
         journal=JournalSpec(**values["journal"]),
         plan=PlanChoice(**values["plan"]),
         fit=FitSpec(**values["fit"]),
+        calibration=CalibrationSpec(**values["calibration"]),
         given=frozenset(_RENAMED.get(name, name) for name in given),
     )
 

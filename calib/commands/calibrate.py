@@ -15,6 +15,7 @@ from typing import Any, NoReturn
 import click
 
 from calib.commands.options import (
+    calibration_options,
     click_progress,
     device_options,
     given_options,
@@ -54,6 +55,7 @@ def interrupted(journal: JournalSpec) -> NoReturn:
 @json_option
 @vs_option
 @plan_options
+@calibration_options
 @click.option("--description", default=None, help="Profile description.")
 def command(as_json: bool, dry_run: bool, **options: Any) -> None:
     """Measure the display, fit a model, write an ICC profile and print the report.

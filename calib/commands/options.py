@@ -354,3 +354,65 @@ def _bar(total: int) -> Iterator[Callable[[int], None]]:
 def click_progress(enabled: bool) -> Callable[[int], contextlib.AbstractContextManager[Any]] | None:
     """Return the progress bar a run shows on stderr, or None when it shows none."""
     return _bar if enabled else None
+
+
+def calibration_options(function: F) -> F:
+    """The calibration target and stopping rule: --white, --tone, --luminance and the rest."""
+    return _apply(
+        function,
+        [
+            click.option(
+                "--white",
+                default="D65",
+                show_default=True,
+                metavar="native|D65|D50|CCTK|CCTK:planckian|x,y",
+                help="Target white: native, a named white, a CCT on the daylight locus "
+                "(6500K, as dispcal -t) or the Planckian one (6500K:planckian), or x,y.",
+            ),
+            click.option(
+                "--luminance",
+                default="native",
+                show_default=True,
+                metavar="native|CD_M2",
+                help="Target white luminance, cd/m² (native: the most the display shows at "
+                "the target white).",
+            ),
+            click.option(
+                "--tone",
+                default="gamma-advertised:2.2",
+                show_default=True,
+                metavar="native|gamma:G|gamma-advertised:G|srgb|bt1886|lstar",
+                help="Target tone curve (docs/calibration.md has each formula).",
+            ),
+            click.option(
+                "--black-output",
+                type=float,
+                default=1.0,
+                show_default=True,
+                metavar="F",
+                help="Share of the black offset taken on the output side, 0..1 (dispcal -f).",
+            ),
+            click.option(
+                "--calibration-accuracy",
+                type=float,
+                default=0.5,
+                show_default=True,
+                metavar="DE",
+                help="Refine the curves until the greys' mean ΔE2000 to their targets is this.",
+            ),
+            click.option(
+                "--calibration-budget",
+                type=click.IntRange(min=0),
+                default=40,
+                show_default=True,
+                metavar="N",
+                help="Readings the refinement passes may take.",
+            ),
+            click.option(
+                "--calibration/--no-calibration",
+                default=True,
+                show_default=True,
+                help="Calibrate to the target first (the default), or profile the display as is.",
+            ),
+        ],
+    )

@@ -1,0 +1,214 @@
+"""Calibration curves from a display model: every grey on the target white and tone curve.
+
+:func:`resolve_target` turns a :class:`~calib.calibration.targets.Target` into absolute
+numbers for this display (clipping a white outside its gamut toward the native white and
+a luminance above its peak to the peak, with a note saying so); :func:`grey_targets`
+gives the XYZ each grey input should show; :func:`curves_for` inverts the model there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from calib.calibration.invert import invert_model
+from calib.calibration.targets import Target, tone_Y_cd_m2
+from calib.errors import CalibError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from calib.model.base import XYZPredictor
+
+__all__ = [
+    "CURVE_ENTRIES",
+    "ResolvedTarget",
+    "curves_for",
+    "grey_targets",
+    "levels_kept",
+    "resolve_target",
+    "white_direction",
+]
+
+#: Entries of the calibration curves written (.cal, vcgt) and loaded.
+CURVE_ENTRIES = 1024
+
+
+@dataclass(frozen=True)
+class ResolvedTarget:
+    """A target in this display's numbers: what the calibration aims at, and why."""
+
+    target: Target
+    white_xy: tuple[float, float]
+    white_cd_m2: float
+    black_XYZ_cd_m2: tuple[float, float, float]
+    notes: tuple[str, ...] = ()
+
+    @property
+    def black_cd_m2(self) -> float:
+        """Get the black luminance, cd/m²."""
+        return self.black_XYZ_cd_m2[1]
+
+    @property
+    def white_XYZ_cd_m2(self) -> NDArray[np.float64]:
+        """Get the target white, (3,) cd/m²."""
+        return white_direction(self.white_xy) * self.white_cd_m2
+
+    def tone_Y_cd_m2(
+        self, v: ArrayLike, native_Y_cd_m2: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """Return the target luminance of the greys at inputs ``v``, cd/m²."""
+        return tone_Y_cd_m2(
+            self.target.tone,
+            v,
+            white_cd_m2=self.white_cd_m2,
+            black_cd_m2=self.black_cd_m2,
+            black_output=self.target.black_output,
+            native_Y_cd_m2=native_Y_cd_m2,
+        )
+
+
+def white_direction(xy: ArrayLike) -> NDArray[np.float64]:
+    """Return the XYZ of chromaticity ``xy`` at Y = 1."""
+    x, y = (float(c) for c in np.asarray(xy, dtype=np.float64))
+    return np.array([x / y, 1.0, (1.0 - x - y) / y])
+
+
+def _reachable(model: XYZPredictor, XYZ: NDArray[np.float64]) -> NDArray[np.bool_]:
+    _, met = invert_model(model, XYZ, tolerance=1e-6)
+    return met
+
+
+def _max_luminance(model: XYZPredictor, direction: NDArray[np.float64], top_cd_m2: float) -> float:
+    """The brightest Y at which ``direction`` (XYZ at Y = 1) is reachable, by two grids."""
+    low, high = 0.0, top_cd_m2
+    for _ in range(3):
+        grid = np.linspace(low, high, 33)[1:]
+        met = _reachable(model, grid[:, None] * direction)
+        if not met[0]:
+            return low
+        last = int(np.argmin(met)) - 1 if not met.all() else len(grid) - 1
+        low = float(grid[last])
+        if last == len(grid) - 1:
+            return low
+        high = float(grid[last + 1])
+    return low
+
+
+def resolve_target(model: XYZPredictor, target: Target) -> ResolvedTarget:
+    """Return the target in this display's numbers, clipped to what it can show.
+
+    A white outside the display's gamut moves toward the native white until it is
+    inside; a luminance above what the display reaches at that white is lowered to it.
+    Each clip adds a note (the report prints them).
+    """
+    from calib.colorimetry import xy_from_XYZ
+
+    native_white = np.asarray(model.white_XYZ_cd_m2, dtype=np.float64)
+    black = np.asarray(model.XYZ_cd_m2(np.zeros(3)), dtype=np.float64).reshape(3)
+    native_xy = xy_from_XYZ(native_white)
+    notes: list[str] = []
+    wanted = native_xy if target.white.xy is None else np.asarray(target.white.xy)
+    xy = _reachable_xy(model, native_xy, wanted, float(native_white[1]))
+    if float(np.hypot(*(xy - wanted))) > 1e-4:
+        notes.append(
+            f"the white {target.white.label} is outside the display's gamut: "
+            f"aiming at x,y {xy[0]:.4f},{xy[1]:.4f}, the nearest it shows toward its own white"
+        )
+    peak = _max_luminance(model, white_direction(xy), 1.05 * float(native_white[1]))
+    luminance = peak if target.luminance_cd_m2 is None else target.luminance_cd_m2
+    if luminance > peak * (1 + 1e-6):
+        notes.append(
+            f"{target.luminance_cd_m2:g} cd/m² is above the display's peak at this white: "
+            f"aiming at {peak:.1f} cd/m²"
+        )
+        luminance = peak
+    if luminance <= black[1] * 1.5:
+        raise CalibError(
+            f"the target luminance {luminance:.3g} cd/m² is not above the display's black "
+            f"({black[1]:.3g} cd/m²)"
+        )
+    return ResolvedTarget(
+        target, (float(xy[0]), float(xy[1])), float(luminance), _triple(black), tuple(notes)
+    )
+
+
+def _triple(values: NDArray[np.float64]) -> tuple[float, float, float]:
+    return (float(values[0]), float(values[1]), float(values[2]))
+
+
+def _reachable_xy(
+    model: XYZPredictor, native_xy: NDArray[np.float64], wanted: NDArray[np.float64], white_Y: float
+) -> NDArray[np.float64]:
+    """The point nearest ``wanted`` on the line from the native white that the display shows
+    at a fifth of its white's luminance (so the white, dimmed, can reach it)."""
+    t = np.linspace(0.0, 1.0, 41)
+    xy = native_xy + t[:, None] * (wanted - native_xy)
+    XYZ = np.stack([white_direction(p) for p in xy]) * (0.2 * white_Y)
+    met = _reachable(model, XYZ)
+    if met[-1]:
+        return np.asarray(wanted, dtype=np.float64)
+    bad = int(np.argmin(met))
+    return np.asarray(xy[max(bad - 1, 0)], dtype=np.float64)
+
+
+def grey_targets(
+    model: XYZPredictor,
+    resolved: ResolvedTarget,
+    v: ArrayLike,
+    native_Y_cd_m2: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """Return the XYZ (N, 3) the grey inputs ``v`` (N,) should show, cd/m².
+
+    T(v) = Y(v)·w + (1 − a(v))·(K − Yk·w): the target luminance on the white's
+    chromaticity w, blended toward the display's black K where the white's chromaticity
+    cannot be shown that dark; a(v) is the largest share the display reaches, made
+    non-decreasing so the blend only ever moves toward the white as the greys brighten.
+    """
+    v = np.asarray(v, dtype=np.float64)
+    w = white_direction(resolved.white_xy)
+    K = np.asarray(resolved.black_XYZ_cd_m2)
+    Y = resolved.tone_Y_cd_m2(v, native_Y_cd_m2)
+    offset = K - K[1] * w
+    a = np.ones_like(v)
+    low, high = np.zeros_like(v), np.ones_like(v)
+    met = _reachable(model, Y[:, None] * w + 0.0 * offset)
+    if not met.all():
+        for _ in range(10):
+            mid = 0.5 * (low + high)
+            ok = _reachable(model, Y[:, None] * w + (1.0 - mid)[:, None] * offset)
+            low = np.where(ok, mid, low)
+            high = np.where(ok, high, mid)
+        a = np.where(met, 1.0, low)
+    a = np.minimum.accumulate(a[::-1])[::-1]
+    a[v <= 0.0] = 0.0
+    return Y[:, None] * w + (1.0 - a)[:, None] * offset
+
+
+def curves_for(model: XYZPredictor, XYZ_cd_m2: ArrayLike) -> NDArray[np.float64]:
+    """Return curves (N, 3): the code values showing each target XYZ, made non-decreasing.
+
+    The first entry (black) is 0: nothing darker exists.
+    """
+    XYZ = np.asarray(XYZ_cd_m2, dtype=np.float64)
+    RGB, _ = invert_model(
+        model, XYZ, start_RGB=np.repeat(np.linspace(0, 1, len(XYZ))[:, None], 3, 1)
+    )
+    RGB[0] = 0.0
+    return np.maximum.accumulate(np.clip(RGB, 0.0, 1.0), axis=0)
+
+
+def levels_kept(curves: ArrayLike, *, bits: int = 8) -> tuple[int, int, int]:
+    """Return how many of the 2**bits input levels stay distinct per channel.
+
+    The curves (N, 3) at evenly spaced inputs, read at each input level and rounded to
+    ``bits`` (a video LUT of that output depth).
+    """
+    curves = np.asarray(curves, dtype=np.float64)
+    top = 2**bits - 1
+    inputs = np.linspace(0.0, 1.0, top + 1)
+    x = np.linspace(0.0, 1.0, len(curves))
+    kept = [len(np.unique(np.round(np.interp(inputs, x, curves[:, c]) * top))) for c in range(3)]
+    return (kept[0], kept[1], kept[2])
