@@ -165,17 +165,34 @@ class ProfileColour:
             curves = self.profile.curves
             RGB = np.stack([_curve_inverse(curves[i])(linear[:, i]) for i in range(3)], axis=1)
             return RGB, outside
-        RGB = self._solve(XYZ, self._start(XYZ))
-        residual = np.linalg.norm(_Lab(self.RGB_to_PCS(RGB)) - _Lab(XYZ), axis=1)
+        target = _Lab(XYZ)
+        RGB = np.full_like(XYZ, 0.5)
+        residual = np.full(len(XYZ), np.inf)
+        for start in self._starts(XYZ):  # the next start only for patches still off
+            off = residual > OUT_OF_GAMUT_DE
+            if not np.any(off):
+                break
+            found = self._solve(XYZ[off], start[off])
+            error = np.linalg.norm(_Lab(self.RGB_to_PCS(found)) - target[off], axis=1)
+            better = error < residual[off]
+            RGB[np.flatnonzero(off)[better]] = found[better]
+            residual[np.flatnonzero(off)[better]] = error[better]
         return RGB, residual > OUT_OF_GAMUT_DE
 
-    def _start(self, XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
+    def _starts(self, XYZ: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+        """Starting points of the numerical inverse: B2A0, the matrix/TRC part, mid-grey."""
+        starts = []
         b2a = self.profile.tags.get("B2A0")
         if hasattr(b2a, "evaluate"):
             from profiles.icc.lut import XYZ_to_PCS_encoded
 
-            return np.clip(np.asarray(b2a.evaluate(XYZ_to_PCS_encoded(XYZ))), 0.0, 1.0)
-        return np.full_like(XYZ, 0.5)
+            starts.append(np.clip(np.asarray(b2a.evaluate(XYZ_to_PCS_encoded(XYZ))), 0.0, 1.0))
+        if self._matrix is not None:
+            linear = np.clip(XYZ @ np.linalg.inv(self._matrix).T, 0.0, 1.0)
+            curves = self.profile.curves
+            starts.append(np.stack([_curve_inverse(curves[i])(linear[:, i]) for i in range(3)], 1))
+        starts.append(np.full_like(XYZ, 0.5))
+        return starts
 
     def _solve(self, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]) -> NDArray[np.float64]:
         """Damped, box-projected Gauss-Newton on ΔE*ab, every patch at once."""

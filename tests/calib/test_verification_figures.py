@@ -178,3 +178,39 @@ def test_reference_spaces():
     assert reference_RGB_to_PCS("rec709", [0.5] * 3)[1] == pytest.approx(0.5**2.4, rel=1e-4)
     assert reference_RGB_to_PCS("srgb", [0.5] * 3)[1] == pytest.approx(0.21404, rel=1e-4)
     assert math.isclose(reference_RGB_to_PCS("adobe-rgb", [0.5] * 3)[1], 0.5 ** (563 / 256))
+
+
+def _lut_profile():
+    """An RGB → XYZ LUT profile (A2B0 only) of sRGB with a little crosstalk, 17³ nodes."""
+    from profiles.icc.clut import CLUT
+    from profiles.icc.curves import TabulatedCurve
+    from profiles.icc.lut import LutAToB, XYZ_to_PCS_encoded
+    from profiles.icc.profile import ICCProfile
+
+    nodes = np.linspace(0.0, 1.0, 17)
+    grid = np.stack(np.meshgrid(nodes, nodes, nodes, indexing="ij"), axis=-1)
+    mixed = grid + 0.03 * grid[..., [1, 2, 0]] * grid  # not additive: no matrix describes it
+    XYZ = reference_RGB_to_PCS("srgb", np.clip(mixed / mixed.max(), 0.0, 1.0))
+    identity = (TabulatedCurve.identity(),) * 3
+    a2b = LutAToB(b_curves=identity, clut=CLUT(XYZ_to_PCS_encoded(XYZ)), a_curves=identity)
+    return ICCProfile(tags={"A2B0": a2b})
+
+
+def test_lut_profiles_are_inverted_numerically_and_flag_what_they_cannot_show():
+    from calib.verification.expected import ProfileColour, expected_patches
+
+    colour = ProfileColour(_lut_profile())
+    assert colour.is_lut
+    RGB = np.random.default_rng(5).random((300, 3))
+    back, outside = colour.PCS_to_RGB(colour.RGB_to_PCS(RGB))
+    assert not outside.any()
+    from calib.verification.figures import PCS_to_Lab
+
+    residual = np.linalg.norm(
+        PCS_to_Lab(colour.RGB_to_PCS(back)) - PCS_to_Lab(colour.RGB_to_PCS(RGB)), axis=1
+    )
+    assert residual.max() < 0.5
+    # Adobe RGB's green is far outside an sRGB-like display: flagged, sent clipped
+    patches = expected_patches(colour, [[0.0, 1.0, 0.0], [0.5, 0.5, 0.5]], "adobe-rgb")
+    assert patches.out_of_gamut.tolist() == [True, False]
+    assert np.all((patches.RGB_sent >= 0) & (patches.RGB_sent <= 1))
