@@ -187,7 +187,8 @@ def levels_kept(curves: ArrayLike) -> tuple[int, int, int]:
 class CalibrationScore:
     """What :func:`score_calibration` returns (ΔE are CIEDE2000; luminances cd/m²).
 
-    ``tone_delta_E`` holds one value per 8-bit grey input (0-255).
+    ``tone_delta_E`` holds one value per 8-bit grey input (0-255); ``tone_delta_E_max_code``
+    is the input code of the largest.
     """
 
     target_white_xy: tuple[float, float]
@@ -200,6 +201,7 @@ class CalibrationScore:
     grey_balance_max: float
     tone_delta_E_mean: float
     tone_delta_E_max: float
+    tone_delta_E_max_code: int
     tone_delta_E_mean_above_1pc: float
     tone_delta_E_max_above_1pc: float
     levels_kept: tuple[int, int, int]
@@ -305,6 +307,7 @@ def score_calibration(
         grey_balance_max=float(chroma.max()),
         tone_delta_E_mean=float(tone_dE.mean()),
         tone_delta_E_max=float(tone_dE.max()),
+        tone_delta_E_max_code=int(np.argmax(tone_dE)),
         tone_delta_E_mean_above_1pc=float(tone_dE[bright].mean()),
         tone_delta_E_max_above_1pc=float(tone_dE[bright].max()),
         levels_kept=levels_kept(curves),

@@ -22,6 +22,7 @@ import re
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -127,7 +128,7 @@ def shim_library(cache_dir: Path = DEFAULT_CACHE) -> Path:
     cache_dir.mkdir(parents=True, exist_ok=True)
     library = cache_dir / "argyll-shim.so"
     if not library.exists() or library.stat().st_mtime < SHIM_SOURCE.stat().st_mtime:
-        partial = cache_dir / f"argyll-shim.{os.getpid()}.so"
+        partial = cache_dir / f"argyll-shim.{os.getpid()}.{threading.get_ident()}.so"
         subprocess.run(
             ["gcc", "-shared", "-fPIC", "-O2", "-o", str(partial), str(SHIM_SOURCE), "-ldl"],
             check=True,

@@ -1,0 +1,347 @@
+"""Calibration against ArgyllCMS ``dispcal``: readings and accuracy on the simulated displays.
+
+Run by hand (not part of the test suite)::
+
+    python bench/calibration_compare.py [--presets ips,wide] [--qualities l,m] [--no-docs]
+
+For each built-in simulated display, ArgyllCMS's fake display gets a ``fake.icc`` made from
+a dense noise-free chart of it (``bench/fake_display.py``; cached, about 3 minutes of colprof
+per display the first time). For each target (white x,y 0.3127,0.3290 with ``gamma:2.2`` =
+``dispcal -G2.2 -f1``, and with BT.1886 = ``dispcal -G2.4 -f0``) ``dispcal -dfake -m -q{l,m}``
+calibrates it (readings counted exactly), and ``calib calibrate --white 0.3127,0.3290 --tone
+T --display PRESET`` does the same on the simulator (when ``calib calibrate --help`` lists
+``--tone``; its readings from ``--json``: ``readings.characterisation + refinement`` for the
+calibration, ``readings.profile`` for the profile measured afterwards). Every ``.cal`` is
+scored on the true display by ``bench/calibration_score.py`` (the same scorer for both).
+
+Writes the table into ``docs/benchmarks.md`` (section "Calibration (dispcal)"), the chart
+``docs/calibration_benchmark.png`` and the raw figures as
+``bench/results/calibration_compare-DATE.json`` (``--no-docs`` writes none of them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+from bench.calibration_score import (  # noqa: E402
+    D65_XY,
+    CalibrationScore,
+    score_cal_file,
+    score_calibration,
+)
+from bench.fake_display import (  # noqa: E402
+    DEFAULT_CACHE,
+    make_fake_icc,
+    run_dispcal,
+    shim_library,
+)
+
+PRESETS = ("ips", "wide", "woled", "crosstalk")
+QUALITIES = ("l", "m")
+TONES = ("gamma:2.2", "bt1886")
+WHITE_ARG = "0.3127,0.3290"
+SECTION = "## Calibration (dispcal)"
+DOC = ROOT / "docs" / "benchmarks.md"
+CHART = ROOT / "docs" / "calibration_benchmark.png"
+TRISTIM_TIMEOUT_S = 900.0
+
+
+def _calib_env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    return env
+
+
+def tristim_available() -> bool:
+    """Return whether ``calib calibrate --help`` lists ``--tone``."""
+    result = subprocess.run(
+        [sys.executable, "-m", "calib", "calibrate", "--help"],
+        env=_calib_env(),
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    return result.returncode == 0 and "--tone" in result.stdout
+
+
+def _row(preset: str, tone: str, tool: str, quality: str, score: CalibrationScore, **more):
+    return {"display": preset, "tone": tone, "tool": tool, "quality": quality,
+            **more, "score": score.to_dict()}  # fmt: skip
+
+
+def run_tristim(preset: str, tone: str, work: Path) -> dict[str, object]:
+    """Run ``calib calibrate`` on the simulated display; score the ``.cal`` it writes."""
+    work.mkdir(parents=True, exist_ok=True)
+    profile = work / f"{preset}.icc"
+    command = [
+        sys.executable, "-m", "calib", "calibrate", "--white", WHITE_ARG, "--tone", tone,
+        "--display", preset, "-o", str(profile), "--json",
+    ]  # fmt: skip
+    start = time.perf_counter()
+    result = subprocess.run(
+        command, env=_calib_env(), stdin=subprocess.DEVNULL, capture_output=True, text=True,
+        timeout=TRISTIM_TIMEOUT_S, check=True,
+    )  # fmt: skip
+    seconds = time.perf_counter() - start
+    report = json.loads(result.stdout)
+    phases = report["calibration"]["readings"]
+    readings = int(phases["characterisation"]) + int(phases["refinement"])
+    profile_readings = int(report.get("readings", {}).get("profile", 0))
+    score = score_cal_file(preset, profile.with_suffix(".cal"), D65_XY, tone)
+    return _row(preset, tone, "tristim", "", score, readings=readings,
+                profile_readings=profile_readings, phases=phases, seconds=round(seconds, 1),
+                met=report["calibration"].get("met"))  # fmt: skip
+
+
+def run_argyll(
+    preset: str, tone: str, quality: str, fake_icc: Path, work: Path, cache_dir: Path
+) -> dict:
+    """Run ``dispcal -dfake -q{quality}`` on the preset's fake.icc; score its ``.cal``."""
+    run = run_dispcal(
+        fake_icc, work, quality=quality, tone=tone, white_xy=D65_XY, cache_dir=cache_dir
+    )
+    score = score_cal_file(preset, run.cal, D65_XY, tone)
+    return _row(preset, tone, "dispcal", quality, score, readings=run.readings,
+                seconds=round(run.seconds, 1), command=" ".join(run.command))  # fmt: skip
+
+
+def _jobs(args: argparse.Namespace, work: Path, fakes: dict[str, Path]) -> list[tuple]:
+    jobs: list[tuple] = []
+    for preset in args.presets:
+        for tone in args.tones:
+            for quality in args.qualities:
+                where = work / f"{preset}-{tone.replace(':', '')}-q{quality}"
+                jobs.append(
+                    (run_argyll, preset, tone, quality, fakes[preset], where, args.cache_dir)
+                )
+    return jobs
+
+
+def collect(args: argparse.Namespace, work: Path) -> list[dict]:
+    """Build the fake displays, run every tool on every display and target; the rows."""
+    identity = np.repeat(np.linspace(0.0, 1.0, 256)[:, None], 3, axis=1)
+    shim_library(args.cache_dir)
+    with ThreadPoolExecutor(args.jobs) as pool:
+        fakes = dict(zip(args.presets, pool.map(
+            lambda p: make_fake_icc(p, args.cache_dir), args.presets)))  # fmt: skip
+        print(f"fake.icc ready ({time.perf_counter() - START:.0f} s)", file=sys.stderr)
+        futures = [pool.submit(job[0], *job[1:]) for job in _jobs(args, work, fakes)]
+        rows = [future.result() for future in futures]
+    for preset in args.presets:
+        for tone in args.tones:
+            rows.append(_row(preset, tone, "none", "", score_calibration(
+                preset, identity, D65_XY, tone), readings=0))  # fmt: skip
+            if args.tristim:
+                try:
+                    rows.append(run_tristim(preset, tone, work / f"tristim-{preset}"))
+                except (subprocess.SubprocessError, KeyError, ValueError, OSError) as error:
+                    print(f"tristim on {preset} {tone} failed: {error}", file=sys.stderr)
+    return rows
+
+
+def _label(row: dict) -> str:
+    if row["tool"] == "dispcal":
+        return f"dispcal -q{row['quality']}"
+    return "uncalibrated" if row["tool"] == "none" else "tristim"
+
+
+def _cells(row: dict) -> list[str]:
+    s = row["score"]
+    readings = str(row["readings"])
+    if row.get("profile_readings"):
+        readings += f" (+{row['profile_readings']} profile)"
+    return [
+        row["display"], row["tone"], _label(row), readings,
+        f"{s['white_delta_E']:.2f}",
+        f"{s['grey_balance_mean']:.2f} / {s['grey_balance_max']:.2f}",
+        f"{s['tone_delta_E_mean']:.2f} / {s['tone_delta_E_max']:.2f} @{s['tone_delta_E_max_code']}",
+        f"{s['tone_delta_E_mean_above_1pc']:.2f} / {s['tone_delta_E_max_above_1pc']:.2f}",
+        "/".join(map(str, s["levels_kept"])),
+        f"{s['white_cd_m2']:.1f} / {s['black_cd_m2']:.3f}",
+    ]  # fmt: skip
+
+
+HEADER = [
+    "display", "tone", "tool", "readings", "white ΔE00", "grey ΔC* mean / max",
+    "tone ΔE00 mean / max @code", "tone ΔE00 ≥ 1 % mean / max", "levels kept R/G/B",
+    "Lw / Lb cd/m²",
+]  # fmt: skip
+
+ORDER = {"none": 0, "dispcal": 1, "tristim": 2}
+
+
+def table(rows: list[dict]) -> str:
+    """Return the Markdown table, rows by display, target, tool."""
+    rows = sorted(rows, key=lambda r: (r["display"], r["tone"], ORDER[r["tool"]], r["quality"]))
+    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    lines += ["| " + " | ".join(_cells(r)) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def chart(rows: list[dict], path: Path) -> None:
+    """Draw readings against calibration error (one point per tool/quality/display/target)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    colours = {"dispcal -ql": "tab:orange", "dispcal -qm": "tab:red", "tristim": "tab:blue"}
+    markers = {"gamma:2.2": "o", "bt1886": "s"}
+    for axis, key, title in (
+        (axes[0], "tone_delta_E_mean", "tone ΔE2000 mean over the 256 greys"),
+        (axes[1], "grey_balance_mean", "grey balance ΔC*ab mean (greys ≥ 1 % of white)"),
+    ):
+        for row in rows:
+            label = _label(row)
+            if label not in colours:
+                continue
+            axis.scatter(row["readings"], row["score"][key], c=colours[label],
+                         marker=markers.get(row["tone"], "^"), s=36)  # fmt: skip
+            axis.annotate(row["display"], (row["readings"], row["score"][key]),
+                          fontsize=7, xytext=(3, 3), textcoords="offset points")  # fmt: skip
+        axis.set_xlabel("readings for the calibration")
+        axis.set_title(title, fontsize=10)
+        axis.grid(alpha=0.3)
+    handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=k) for k, c in colours.items()]
+    handles += [plt.Line2D([], [], color="grey", marker=m, ls="", label=t)
+                for t, m in markers.items()]  # fmt: skip
+    axes[0].legend(handles=handles, fontsize=8)
+    figure.suptitle("Calibration: readings against error on the true simulated display")
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+METHOD = """\
+Method (`bench/calibration_compare.py`; the scorer `bench/calibration_score.py`, the fake
+display `bench/fake_display.py`). ArgyllCMS's fake display (`dispcal -dfake`) reads
+`fake.icc` in its working directory; for each built-in simulated display that profile is
+made from a dense noise-free chart of the display (a 12³ cube, a 65-step grey ramp and 198
+near-neutral points, 1989 patches: the simulator's steady-state truth, full field, no meter)
+by `colprof -qh -bl -r 0.1 -ax` (an XYZ cLUT, so it follows the non-additive displays too).
+The fake display scales the profile's white to 120.4 cd/m² and adds its own small noise
+(±0.01 cd/m² in Y), seeded from `time()`, fixed here by the shim
+(`../shared/tools/argyll-shim`), which also counts the readings exactly (one stdin poll per
+reading). dispcal runs as `dispcal -v -dfake -m -q{l,m} -w 0.3127,0.3290` with `-G2.2 -f1`
+for `gamma:2.2` (technical exponent, black offset all on the output) and `-G2.4 -f0` for
+BT.1886 (`dispcal.html`: 'Use "-G2.4 -f0" for BT.1886'), native luminance, `-k` left at
+its automatic default. tristim runs `calib calibrate --white 0.3127,0.3290 --tone T
+--display PRESET -o P.icc --json` on its own simulator (meter noise included) and writes
+`P.cal`; its calibration readings are `readings.characterisation + readings.refinement`
+from `--json`, the profile measured afterwards is shown separately.
+
+Every `.cal` is scored by the same scorer on the *true* display: the curves go into the
+simulator's video LUT (8-bit input codes, 16-bit LUT output, no meter noise) and the 256
+grey inputs are evaluated in CIELAB relative to the target white at the achieved white
+luminance Lw (Lb is the achieved black). Targets: `gamma:2.2` is
+L(V) = Lb + (Lw − Lb)·V^2.2; `bt1886` is L(V) = a·max(V + b, 0)^2.4 with
+a = (Lw^(1/2.4) − Lb^(1/2.4))^2.4 and b = Lb^(1/2.4) / (Lw^(1/2.4) − Lb^(1/2.4)).
+Columns: white ΔE2000 to the target white; grey balance ΔC*ab (a* = b* = 0 is the target)
+over the greys at ≥ 1 % of Lw; tone ΔE2000 of each grey against the target colour at its
+input (the target chromaticity at L(V)), over all 256 greys and over those ≥ 1 % of Lw;
+levels kept: distinct 8-bit output codes per channel over the 256 inputs (as an 8-bit LUT
+output would keep them). "uncalibrated" is the identity curve on the same scorer.
+"""
+
+
+def write_section(text: str, doc: Path = DOC) -> None:
+    """Put ``text`` (starting with the section heading) into ``doc``, replacing an old one."""
+    old = doc.read_text(encoding="utf-8")
+    if SECTION in old:
+        start = old.index(SECTION)
+        end = old.find("\n## ", start + len(SECTION))
+        new = old[:start] + text.rstrip() + "\n" + (old[end:] if end >= 0 else "")
+    else:
+        new = old.rstrip() + "\n\n" + text.rstrip() + "\n"
+    doc.write_text(new, encoding="utf-8")
+
+
+def section(rows: list[dict], seconds: float, args: argparse.Namespace) -> str:
+    """Return the docs section: how to run, method, the run's facts, the table, the chart."""
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
+                            capture_output=True, text=True).stdout.strip()  # fmt: skip
+    tristim = (
+        ""
+        if args.tristim
+        else "\ntristim: not available (no `--tone` in `calib calibrate --help`).\n"
+    )
+    return f"""{SECTION}
+
+```sh
+python bench/calibration_compare.py            # all displays, -ql and -qm, both targets
+python bench/calibration_compare.py --presets ips --qualities l --no-docs   # a quick look
+```
+
+{METHOD}
+Run of {dt.date.today().isoformat()}: ArgyllCMS 2.3.1, tristim at commit {commit},
+{len(args.presets)} displays, {seconds / 60:.1f} min wall time on 2 shared cores
+(`--jobs {args.jobs}`; the fake.icc profiles were {args.fake_note}).
+Raw figures: `{args.json_rel}`.
+{tristim}
+{table(rows)}
+
+![readings against calibration error](calibration_benchmark.png)
+"""
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """Return the command-line options."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--presets", default=",".join(PRESETS))
+    parser.add_argument("--qualities", default=",".join(QUALITIES))
+    parser.add_argument("--tones", default=",".join(TONES))
+    parser.add_argument("--cache-dir", type=Path, default=DEFAULT_CACHE)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--no-tristim", action="store_true")
+    parser.add_argument("--no-docs", action="store_true", help="write no docs, chart or JSON")
+    args = parser.parse_args(argv)
+    args.presets = [p for p in args.presets.split(",") if p]
+    args.qualities = [q for q in args.qualities.split(",") if q]
+    args.tones = [t for t in args.tones.split(",") if t]
+    return args
+
+
+START = time.perf_counter()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark; print the table; write docs, chart and JSON unless ``--no-docs``."""
+    args = parse_args(argv)
+    cached = all(any(args.cache_dir.glob(f"fake-{p}-*.icc")) for p in args.presets)
+    args.fake_note = "cached from an earlier run" if cached else "built in this run"
+    args.tristim = not args.no_tristim and tristim_available()
+    if not args.tristim:
+        print("tristim: not available", file=sys.stderr)
+    with tempfile.TemporaryDirectory(prefix="calibration-compare-") as work:
+        rows = collect(args, Path(work))
+    seconds = time.perf_counter() - START
+    print(table(rows))
+    print(f"\n{seconds:.0f} s", file=sys.stderr)
+    if args.no_docs:
+        return 0
+    json_path = ROOT / "bench" / "results" / f"calibration_compare-{dt.date.today()}.json"
+    args.json_rel = json_path.relative_to(ROOT).as_posix()
+    json_path.write_text(json.dumps({"seconds": round(seconds, 1), "rows": rows}, indent=1))
+    chart(rows, CHART)
+    write_section(section(rows, seconds, args))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
