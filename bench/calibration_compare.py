@@ -45,6 +45,7 @@ from bench.calibration_score import (  # noqa: E402
 )
 from bench.fake_display import (  # noqa: E402
     DEFAULT_CACHE,
+    fake_icc_error,
     make_fake_icc,
     run_dispcal,
     shim_library,
@@ -141,6 +142,7 @@ def collect(args: argparse.Namespace, work: Path) -> list[dict]:
         fakes = dict(zip(args.presets, pool.map(
             lambda p: make_fake_icc(p, args.cache_dir), args.presets)))  # fmt: skip
         print(f"fake.icc ready ({time.perf_counter() - START:.0f} s)", file=sys.stderr)
+        args.fake_errors = {p: fake_icc_error(p, fakes[p]) for p in args.presets}
         futures = [pool.submit(job[0], *job[1:]) for job in _jobs(args, work, fakes)]
         rows = [future.result() for future in futures]
     for preset in args.presets:
@@ -260,6 +262,20 @@ output would keep them). "uncalibrated" is the identity curve on the same scorer
 """
 
 
+def fake_table(errors: dict[str, dict[str, float]]) -> str:
+    """Return the table of how far each fake.icc is from the display's truth."""
+    lines = [
+        "| display | greys ΔE00 mean / max | near-neutral ΔE00 mean / max |",
+        "|---|---|---|",
+    ]
+    for preset, e in errors.items():
+        lines.append(
+            f"| {preset} | {e['grey_mean']:.3f} / {e['grey_max']:.3f} | "
+            f"{e['near_neutral_mean']:.3f} / {e['near_neutral_max']:.3f} |"
+        )
+    return "\n".join(lines)
+
+
 def write_section(text: str, doc: Path = DOC) -> None:
     """Put ``text`` (starting with the section heading) into ``doc``, replacing an old one."""
     old = doc.read_text(encoding="utf-8")
@@ -294,6 +310,12 @@ Run of {dt.date.today().isoformat()}: ArgyllCMS 2.3.1, tristim at commit {commit
 (`--jobs {args.jobs}`; the fake.icc profiles were {args.fake_note}).
 Raw figures: `{args.json_rel}`.
 {tristim}
+How far each `fake.icc` is from its display's truth (`xicclu -ff -ia` against the simulator
+on 52 greys and 200 near-neutral colours off the chart; a floor under dispcal's figures, since
+dispcal calibrates what the fake display shows):
+
+{fake_table(args.fake_errors)}
+
 {table(rows)}
 
 ![readings against calibration error](calibration_benchmark.png)
@@ -310,6 +332,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--no-tristim", action="store_true")
     parser.add_argument("--no-docs", action="store_true", help="write no docs, chart or JSON")
+    parser.add_argument(
+        "--out-root", type=Path, default=ROOT, help="the checkout docs/ and bench/results/ are in"
+    )
     args = parser.parse_args(argv)
     args.presets = [p for p in args.presets.split(",") if p]
     args.qualities = [q for q in args.qualities.split(",") if q]
@@ -327,19 +352,21 @@ def main(argv: list[str] | None = None) -> int:
     args.fake_note = "cached from an earlier run" if cached else "built in this run"
     args.tristim = not args.no_tristim and tristim_available()
     if not args.tristim:
-        print("tristim: not available", file=sys.stderr)
+        print("tristim: not run" if args.no_tristim else "tristim: not available", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="calibration-compare-") as work:
         rows = collect(args, Path(work))
     seconds = time.perf_counter() - START
-    print(table(rows))
+    print(fake_table(args.fake_errors), table(rows), sep="\n\n")
     print(f"\n{seconds:.0f} s", file=sys.stderr)
     if args.no_docs:
         return 0
-    json_path = ROOT / "bench" / "results" / f"calibration_compare-{dt.date.today()}.json"
-    args.json_rel = json_path.relative_to(ROOT).as_posix()
-    json_path.write_text(json.dumps({"seconds": round(seconds, 1), "rows": rows}, indent=1))
-    chart(rows, CHART)
-    write_section(section(rows, seconds, args))
+    out = args.out_root
+    json_path = out / "bench" / "results" / f"calibration_compare-{dt.date.today()}.json"
+    args.json_rel = json_path.relative_to(out).as_posix()
+    raw = {"seconds": round(seconds, 1), "fake_icc_error": args.fake_errors, "rows": rows}
+    json_path.write_text(json.dumps(raw, indent=1))
+    chart(rows, out / CHART.relative_to(ROOT))
+    write_section(section(rows, seconds, args), out / DOC.relative_to(ROOT))
     return 0
 
 

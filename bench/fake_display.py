@@ -227,3 +227,40 @@ def run_dispcal(
         raise RuntimeError(f"{log}: dispcal did not use fake.icc")
     counts = [int(m.group(1)) for m in re.finditer(r"^\d+ (\d+)$", count_file.read_text(), re.M)]
     return DispcalRun(workdir / "out.cal", sum(counts), seconds, command, log)
+
+
+def fake_icc_error(preset: str, fake_icc: Path, *, seed: int = 1) -> dict[str, float]:
+    """Return how far the fake display is from the truth: ΔE2000 on greys and near-neutrals.
+
+    ``xicclu -ff -ia -pX`` looks the profile up (absolute, white Y = 100); the truth is the
+    simulator's XYZ scaled to the same white; CIELAB relative to the display's white. 52
+    greys and 200 random near-neutral colours (each channel within ±0.05 of a random grey),
+    none of them on the chart's grid.
+    """
+    import colour
+
+    rng = np.random.default_rng(seed)
+    greys = np.repeat(((np.arange(52) + 0.5) / 52)[:, None], 3, axis=1)
+    base = rng.uniform(0.05, 0.95, (200, 1))
+    near = np.clip(base + rng.uniform(-0.05, 0.05, (200, 3)), 0.0, 1.0)
+    RGB = np.vstack([greys, near])
+    lines = "\n".join(" ".join(f"{v:.6f}" for v in rgb) for rgb in RGB)
+    result = subprocess.run(
+        ["xicclu", "-s1", "-ff", "-ia", "-pX", str(fake_icc)],
+        input=lines, capture_output=True, text=True, check=True, timeout=120,
+    )  # fmt: skip
+    found = re.findall(r"->\s*([-\d.e+]+)\s+([-\d.e+]+)\s+([-\d.e+]+)\s*\[XYZ\]", result.stdout)
+    profile_XYZ = np.array(found, dtype=float)
+    display = SimulatedDisplay(preset, bit_depth=16)
+    white = display.XYZ_cd_m2([1.0, 1.0, 1.0])
+    truth = display.XYZ_cd_m2(RGB) / white[1]
+    white_xy = colour.XYZ_to_xy(white)
+    Lab_truth = colour.XYZ_to_Lab(truth, white_xy)
+    Lab_profile = colour.XYZ_to_Lab(profile_XYZ / 100.0, white_xy)
+    dE = np.asarray(colour.delta_E(Lab_truth, Lab_profile, method="CIE 2000"))
+    return {
+        "grey_mean": float(dE[:52].mean()),
+        "grey_max": float(dE[:52].max()),
+        "near_neutral_mean": float(dE[52:].mean()),
+        "near_neutral_max": float(dE[52:].max()),
+    }
