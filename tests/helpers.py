@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import pytest
 
@@ -17,6 +20,8 @@ TOLERANCE_FLOAT = 1e-12
 TOLERANCE_ABSOLUTE_TESTS = 1e-7
 #: Half a step of an ICC s15Fixed16Number: what encoding a matrix or XYZ may change.
 TOLERANCE_S15F16 = 0.5 / 65536
+
+ROOT = Path(__file__).resolve().parents[1]
 
 #: How long one ``calib`` command may take in a test before it counts as hung, s.
 CALIB_TIMEOUT_S = 300.0
@@ -45,6 +50,39 @@ def run_calib(
         check=False,
         preexec_fn=preexec_fn,
     )
+
+
+def run_calib_cases(
+    folder: Path,
+    cases: Sequence[Sequence[str]],
+    *,
+    case_timeout_s: int,
+    address_space_bytes: int,
+) -> list[subprocess.CompletedProcess[str]]:
+    """Run each ``calib`` command line of ``cases`` in one child process, in ``folder``.
+
+    The child (``tests/fuzz/run_cases.py``) runs ``calib.cli.main(argv)`` for one case after
+    another, as the ``calib`` command runs it, each within ``case_timeout_s`` (a case past
+    it has returncode -1, one whose exception escaped -2), all under an address-space limit
+    of ``address_space_bytes``: the bounds one ``run_calib`` each would set, without paying
+    the interpreter's and the imports' start for every case.
+    """
+
+    def limited() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (address_space_bytes, address_space_bytes))
+
+    (folder / "cases.json").write_text(json.dumps([{"kind": "", "argv": list(c)} for c in cases]))
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "tests" / "fuzz" / "run_cases.py"), "cases.json",
+         "results.json", str(case_timeout_s)],
+        cwd=folder, capture_output=True, text=True, timeout=60 + case_timeout_s * len(cases),
+        preexec_fn=limited, stdin=subprocess.DEVNULL, check=False,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr[-3000:]
+    results = json.loads((folder / "results.json").read_text())
+    return [
+        subprocess.CompletedProcess(r["argv"], r["code"], r["stdout"], r["stderr"]) for r in results
+    ]
 
 
 def require_tool(name: str) -> str:

@@ -18,9 +18,10 @@ XYZ 0.93 1 1.45, 0.88 1 14.7 and 0.95 1 1.10).
 from __future__ import annotations
 
 import re
-import resource
+import subprocess
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -30,12 +31,12 @@ from calib.errors import CalibError, FitWarning
 from calib.fit import fit_readings
 from calib.model import fit_display_model
 from drivers.sim import SimulatedDisplay
-from tests.helpers import run_calib
+from tests.helpers import run_calib_cases
 
 #: Address space a ``calib profile`` of a bad chart may take, bytes.
 ADDRESS_SPACE_BYTES = 2 * 1024**3
 #: Seconds it may take.
-REFUSAL_TIMEOUT_S = 30.0
+REFUSAL_TIMEOUT_S = 30
 
 
 def chart() -> tuple[np.ndarray, np.ndarray]:
@@ -110,10 +111,6 @@ def write_ti3_text(path, RGB, XYZ):
     return path
 
 
-def limit_address_space() -> None:
-    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE_BYTES, ADDRESS_SPACE_BYTES))
-
-
 @pytest.mark.parametrize("case", BAD_CHARTS)
 def test_fit_readings_refuses_bad_readings_before_fitting(case):
     mutate, message = BAD_CHARTS[case]
@@ -124,23 +121,35 @@ def test_fit_readings_refuses_bad_readings_before_fitting(case):
     assert time.monotonic() - started < 5.0  # refused up front, not after a fit
 
 
-@pytest.mark.parametrize("case", BAD_CHARTS)
-def test_calib_profile_refuses_bad_readings_in_one_line(case, tmp_path):
-    mutate, message = BAD_CHARTS[case]
-    message = READER_MESSAGES.get(case, message)
-    path = write_ti3_text(tmp_path / "bad.ti3", *mutate(*chart()))
-    output = tmp_path / "bad.icc"
-    started = time.monotonic()
-    done = run_calib(
-        "profile",
-        str(path),
-        "-o",
-        str(output),
-        timeout_s=REFUSAL_TIMEOUT_S,
-        preexec_fn=limit_address_space,
+@pytest.fixture(scope="module")
+def refusals(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> dict[str, tuple[Path, Path, subprocess.CompletedProcess[str]]]:
+    """case -> (chart, output, result) of ``calib profile`` on each bad chart.
+
+    All in one child process, each within REFUSAL_TIMEOUT_S (past it, returncode -1) and
+    all under ADDRESS_SPACE_BYTES; each chart in a folder of its own.
+    """
+    folder = tmp_path_factory.mktemp("refusals")
+    paths = {}
+    for index, (case, (mutate, _message)) in enumerate(BAD_CHARTS.items()):
+        (folder / str(index)).mkdir()
+        path = write_ti3_text(folder / str(index) / "bad.ti3", *mutate(*chart()))
+        paths[case] = (path, folder / str(index) / "bad.icc")
+    results = run_calib_cases(
+        folder,
+        [["profile", str(path), "-o", str(output)] for path, output in paths.values()],
+        case_timeout_s=REFUSAL_TIMEOUT_S,
+        address_space_bytes=ADDRESS_SPACE_BYTES,
     )
-    assert time.monotonic() - started < REFUSAL_TIMEOUT_S
-    assert done.returncode == 1, done.stderr
+    return {case: (*paths[case], result) for case, result in zip(paths, results)}
+
+
+@pytest.mark.parametrize("case", BAD_CHARTS)
+def test_calib_profile_refuses_bad_readings_in_one_line(case, refusals):
+    message = READER_MESSAGES.get(case, BAD_CHARTS[case][1])
+    path, output, done = refusals[case]
+    assert done.returncode == 1, done.stderr  # -1: it ran past REFUSAL_TIMEOUT_S
     lines = done.stderr.splitlines()
     assert len(lines) == 1, done.stderr
     assert lines[0].startswith(f"calib: error: {path}: "), lines[0]

@@ -1,18 +1,17 @@
 """``calib gamut`` on hostile profiles (issue 12 items 6-8): one line, bounded time and memory.
 
 Each profile is built here (profiles.icc build and write, then a byte-level mutation
-where the builder refuses the value) and run through ``calib gamut`` in a subprocess
-under an address-space limit and a timeout: the run must end in exactly one
+where the builder refuses the value) and run through ``calib gamut`` in a child process
+under an address-space limit and a timeout per case (all cases in one child, as
+:func:`tests.helpers.run_calib_cases` runs them): the run must end in exactly one
 ``calib: error:`` line naming the file and the fault.
 """
 
 from __future__ import annotations
 
 import re
-import resource
 import struct
 import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -38,12 +37,13 @@ from profiles.icc import (
 )
 from profiles.icc.clut import CLUT
 from profiles.icc.lut import LutAToB, LutBToA, XYZ_to_PCS_encoded
+from tests.helpers import run_calib_cases
 
 pytestmark = pytest.mark.lcms
 
 #: The bounds the issue sets for every reproducer: 2 GB of address space, 60 s.
 ADDRESS_SPACE_BYTES = 2 * 1024**3
-TIMEOUT_S = 60.0
+TIMEOUT_S = 60
 
 SRGB_XY = np.array([[0.64, 0.33], [0.30, 0.60], [0.15, 0.06]])
 D65_XY = np.array([0.3127, 0.3290])
@@ -51,23 +51,6 @@ D50 = np.array([0.9642, 1.0, 0.8249])
 GAMMA_22 = ParametricCurve(0, (2.2,))
 IDENTITY = (TabulatedCurve.identity(),) * 3
 REF = Path("/usr/share/color/argyll/ref")
-
-
-def _limit_address_space() -> None:
-    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE_BYTES, ADDRESS_SPACE_BYTES))
-
-
-def _run_bounded(*args: str) -> subprocess.CompletedProcess[str]:
-    """Run ``python -m calib ARGS`` as :func:`tests.helpers.run_calib` does, memory-limited."""
-    return subprocess.run(
-        [sys.executable, "-m", "calib", *args],
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT_S,
-        stdin=subprocess.DEVNULL,
-        preexec_fn=_limit_address_space,
-        check=False,
-    )
 
 
 # --------------------------------------------------------------------------- builders
@@ -274,19 +257,49 @@ def _assert_one_line_error(result: subprocess.CompletedProcess[str], path: Path,
     assert result.stdout == ""
 
 
+#: The cases whose profile ``calib info`` refuses as ``calib gamut`` does.
+INFO_REFUSES = ["para parameters past the tag", "curv entries past the tag"]
+
+
+@pytest.fixture(scope="module")
+def refusals(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> dict[tuple[str, str], tuple[Path, subprocess.CompletedProcess[str]]]:
+    """(case, run) -> (profile, result) of every hostile profile's ``calib`` runs.
+
+    Runs: ``gamut --vs srgb,rec2020 --json`` for each case; ``info`` and plain ``gamut``
+    for the INFO_REFUSES cases. Each profile is written in a folder of its own.
+    """
+    folder = tmp_path_factory.mktemp("hostile")
+    runs: list[tuple[str, str, Path, list[str]]] = []
+    for index, (case, (build, _expected)) in enumerate(HOSTILE.items()):
+        (folder / str(index)).mkdir()
+        path = build(folder / str(index))
+        runs.append(
+            (case, "gamut json", path, ["gamut", str(path), "--vs", "srgb,rec2020", "--json"])
+        )
+        if case in INFO_REFUSES:
+            runs.append((case, "info", path, ["info", str(path)]))
+            runs.append((case, "gamut", path, ["gamut", str(path)]))
+    results = run_calib_cases(
+        folder,
+        [argv for *_, argv in runs],
+        case_timeout_s=TIMEOUT_S,
+        address_space_bytes=ADDRESS_SPACE_BYTES,
+    )
+    return {(case, run): (path, result) for (case, run, path, _), result in zip(runs, results)}
+
+
 @pytest.mark.parametrize("case", list(HOSTILE), ids=list(HOSTILE))
-def test_hostile_profile_is_one_line_error(tmp_path, case):
-    build, expected = HOSTILE[case]
-    path = build(tmp_path)
-    result = _run_bounded("gamut", str(path), "--vs", "srgb,rec2020", "--json")
-    _assert_one_line_error(result, path, expected)
+def test_hostile_profile_is_one_line_error(refusals, case):
+    path, result = refusals[case, "gamut json"]
+    _assert_one_line_error(result, path, HOSTILE[case][1])
 
 
-@pytest.mark.parametrize("case", ["para parameters past the tag", "curv entries past the tag"])
-def test_gamut_refuses_what_info_refuses(tmp_path, case):
-    path = HOSTILE[case][0](tmp_path)
-    info = _run_bounded("info", str(path))
-    gamut = _run_bounded("gamut", str(path))
+@pytest.mark.parametrize("case", INFO_REFUSES)
+def test_gamut_refuses_what_info_refuses(refusals, case):
+    path, info = refusals[case, "info"]
+    _, gamut = refusals[case, "gamut"]
     _assert_one_line_error(info, path, HOSTILE[case][1])
     assert gamut.stderr == info.stderr
 

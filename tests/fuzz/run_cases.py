@@ -2,11 +2,13 @@
 
     python tests/fuzz/run_cases.py CASES.json RESULTS.json SECONDS
 
-The test starts this under an address-space limit, so a case that allocates without bound
+The tests start this under an address-space limit, so a case that allocates without bound
 fails with MemoryError (an internal error) instead of taking the machine. Each case is
-``calib.cli.main(argv)`` as the ``calib`` command runs it; what it printed on stderr and its
-exit status are recorded. ``_read_cal FILE`` reads a ``.cal`` file with our reader (no
-command reads one yet).
+``calib.cli.main(argv)`` as the ``calib`` command runs it; what it printed on stdout and
+stderr and its exit status are recorded. ``_read_cal FILE`` reads a ``.cal`` file with our
+reader (no command reads one yet). Besides the fuzz corpus, the hostile-profile and
+bad-chart tests (tests/calib/test_gamut_hostile.py, test_fit_bounds.py) run their cases
+through this, one process for all instead of one per case.
 """
 
 from __future__ import annotations
@@ -30,11 +32,11 @@ def _on_alarm(signum: int, frame: object) -> None:
 def run_one(argv: list[str], seconds: int) -> dict[str, object]:
     from calib.cli import main
 
-    stderr = io.StringIO()
+    stderr, stdout = io.StringIO(), io.StringIO()
     start = time.monotonic()
     signal.alarm(seconds)
     try:
-        with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
+        with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(stdout):
             if argv[0] == "_read_cal":
                 _read_cal(argv[1])
                 code = 0
@@ -50,7 +52,13 @@ def run_one(argv: list[str], seconds: int) -> dict[str, object]:
         stderr.write(f"escaped: {type(exc).__name__}: {exc}")
     finally:
         signal.alarm(0)
-    return {"argv": argv, "code": code, "stderr": stderr.getvalue(), "s": time.monotonic() - start}
+    return {
+        "argv": argv,
+        "code": code,
+        "stdout": stdout.getvalue(),
+        "stderr": stderr.getvalue(),
+        "s": time.monotonic() - start,
+    }
 
 
 def _read_cal(path: str) -> None:
