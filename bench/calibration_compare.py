@@ -276,6 +276,52 @@ def fake_table(errors: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
+GOAL_FIGURES = (
+    ("white_delta_E", "white"),
+    ("grey_balance_mean", "grey mean"),
+    ("grey_balance_max", "grey max"),
+    ("tone_delta_E_mean", "tone mean"),
+    ("tone_delta_E_max", "tone max"),
+)
+GOAL_MARGIN = 0.05
+
+
+def goals(rows: list[dict]) -> str:
+    """Return issue 10's goals per display and target as a Markdown table (or "").
+
+    Readings: the whole tristim run (calibration + profile) under ``dispcal -ql``'s
+    calibration, and the calibration part at most a third of it. Accuracy: every figure of
+    :data:`GOAL_FIGURES` at most ``dispcal -qm``'s + 0.05.
+    """
+    by_key = {(r["display"], r["tone"], _label(r)): r for r in rows}
+    lines = [
+        "| display | tone | tristim calibration + profile | dispcal -ql | readings goal "
+        "| figures worse than dispcal -qm + 0.05 |",
+        "|---|---|---|---|---|---|",
+    ]
+    for display, tone, label in sorted(by_key):
+        low, medium = (
+            by_key.get((display, tone, "dispcal -ql")),
+            by_key.get((display, tone, "dispcal -qm")),
+        )
+        if label != "tristim" or low is None or medium is None:
+            continue
+        ours = by_key[(display, tone, label)]
+        total = ours["readings"] + ours.get("profile_readings", 0)
+        met = total < low["readings"] and 3 * ours["readings"] <= low["readings"]
+        worse = [
+            f"{name} {ours['score'][key]:.2f} vs {medium['score'][key]:.2f}"
+            for key, name in GOAL_FIGURES
+            if ours["score"][key] > medium["score"][key] + GOAL_MARGIN
+        ]
+        lines.append(
+            f"| {display} | {tone} | {ours['readings']} + {ours.get('profile_readings', 0)} "
+            f"= {total} | {low['readings']} | {'met' if met else 'missed'} "
+            f"| {'; '.join(worse) or 'none'} |"
+        )
+    return "\n".join(lines) if len(lines) > 2 else ""
+
+
 def write_section(text: str, doc: Path = DOC) -> None:
     """Put ``text`` (starting with the section heading) into ``doc``, replacing an old one."""
     old = doc.read_text(encoding="utf-8")
@@ -318,6 +364,12 @@ dispcal calibrates what the fake display shows):
 
 {table(rows)}
 
+Issue 10's goals (readings: the whole tristim run under `dispcal -ql`'s calibration alone,
+the calibration part at most a third of it; accuracy: each of white ΔE, grey ΔC* mean and
+max, tone ΔE mean and max at most `dispcal -qm`'s + 0.05):
+
+{goals(rows) or "(no tristim rows)"}
+
 ![readings against calibration error](calibration_benchmark.png)
 """
 
@@ -356,7 +408,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="calibration-compare-") as work:
         rows = collect(args, Path(work))
     seconds = time.perf_counter() - START
-    print(fake_table(args.fake_errors), table(rows), sep="\n\n")
+    print(fake_table(args.fake_errors), table(rows), goals(rows), sep="\n\n")
     print(f"\n{seconds:.0f} s", file=sys.stderr)
     if args.no_docs:
         return 0
