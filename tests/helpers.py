@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import resource
@@ -50,6 +52,41 @@ def run_calib(
         check=False,
         preexec_fn=preexec_fn,
     )
+
+
+def run_calib_in_process(
+    *args: str, cwd: str | os.PathLike[str] | None = None
+) -> subprocess.CompletedProcess[str]:
+    """Run ``calib ARGS`` in this process, as :func:`run_calib` runs it in a child.
+
+    ``calib.cli.main(ARGS)`` in ``cwd``, stdin empty, stdout and stderr captured (none a
+    terminal, as for the child), its exit status from ``SystemExit``. For tests of a
+    command's behaviour, not of its start: what the interpreter, the entry point and the
+    imports do is what the tests that use :func:`run_calib` check. A test of a signal, a
+    kill or a resource limit needs the child.
+    """
+    from calib.cli import main
+
+    stdout, stderr = io.StringIO(), io.StringIO()
+    code: int | str | None = 0
+    previous, stdin = os.getcwd(), sys.stdin
+    try:
+        sys.stdin = io.StringIO()  # as stdin=DEVNULL: empty, not a terminal
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+            try:
+                main(list(args))
+            except SystemExit as exc:
+                code = exc.code
+    finally:
+        os.chdir(previous)
+        sys.stdin = stdin
+    if not isinstance(code, int):  # sys.exit(None) is 0, sys.exit("text") prints it and is 1
+        if code is not None:
+            stderr.write(f"{code}\n")
+        code = 0 if code is None else 1
+    return subprocess.CompletedProcess(["calib", *args], code, stdout.getvalue(), stderr.getvalue())
 
 
 def run_calib_cases(

@@ -9,12 +9,15 @@ from pathlib import Path
 
 import pytest
 
+from tests.helpers import run_calib_in_process
+
 pytestmark = pytest.mark.lcms
 
 REF = Path("/usr/share/color/argyll/ref")
 
 
-def _run(*args: str) -> subprocess.CompletedProcess[str]:
+def _run_child(*args: str) -> subprocess.CompletedProcess[str]:
+    """``python -m calib gamut ARGS``: the command as a user runs it."""
     return subprocess.run(
         [sys.executable, "-m", "calib", "gamut", *args],
         capture_output=True,
@@ -22,6 +25,11 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
         timeout=120,
         stdin=subprocess.DEVNULL,
     )
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    """``calib gamut ARGS`` in this process (test_json_shape runs the child)."""
+    return run_calib_in_process("gamut", *args)
 
 
 def _profile(name: str) -> str:
@@ -32,7 +40,9 @@ def _profile(name: str) -> str:
 
 
 def test_json_shape():
-    result = _run(_profile("DisplayP3.icm"), "--vs", "srgb,display-p3,adobe-rgb,rec2020", "--json")
+    result = _run_child(
+        _profile("DisplayP3.icm"), "--vs", "srgb,display-p3,adobe-rgb,rec2020", "--json"
+    )
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["profile"] == _profile("DisplayP3.icm")
