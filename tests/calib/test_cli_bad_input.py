@@ -1,11 +1,15 @@
-"""Bad input gets one line that names the file and the fault, and a non-zero exit."""
+"""Bad input gets one line that names the file and the fault, and a non-zero exit.
+
+The refusals run in this process (tests.helpers.run_calib_in_process); ``--debug`` and the
+bytes that are not UTF-8 (which reach the command through the child's argv) in a child.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from tests.helpers import run_calib
+from tests.helpers import run_calib, run_calib_in_process
 
 GOOD_TI3 = """CTI3
 
@@ -59,20 +63,20 @@ def assert_one_line_error(result, *needles):
 )
 def test_profile_rejects_a_bad_measurement_file(tmp_path, name, text, needles):
     (tmp_path / name).write_text(text)
-    result = run_calib("profile", name, "-o", "out.icc", cwd=tmp_path)
+    result = run_calib_in_process("profile", name, "-o", "out.icc", cwd=tmp_path)
     assert_one_line_error(result, name, *needles)
     assert not (tmp_path / "out.icc").exists()
 
 
 def test_unknown_model_name_is_one_line(tmp_path):
     (tmp_path / "m.ti3").write_text(GOOD_TI3)
-    result = run_calib("profile", "m.ti3", "--model", "lut-of-doom", cwd=tmp_path)
+    result = run_calib_in_process("profile", "m.ti3", "--model", "lut-of-doom", cwd=tmp_path)
     assert_one_line_error(result, "--model", "lut-of-doom")
 
 
 def test_gamut_of_a_file_that_is_not_a_profile(tmp_path):
     (tmp_path / "fake.icc").write_bytes(b"GIF89a" + bytes(200))
-    result = run_calib("gamut", "fake.icc", cwd=tmp_path)
+    result = run_calib_in_process("gamut", "fake.icc", cwd=tmp_path)
     assert_one_line_error(result, "fake.icc")
 
 
@@ -87,7 +91,7 @@ def test_an_empty_chart_is_refused_before_anything_is_opened_or_written(tmp_path
     from profiles.argyll import write_ti1
 
     write_ti1(tmp_path / "empty.ti1", np.zeros((0, 3)))
-    result = run_calib("measure", "empty.ti1", "-o", "e.ti3", cwd=tmp_path)
+    result = run_calib_in_process("measure", "empty.ti1", "-o", "e.ti3", cwd=tmp_path)
     assert_one_line_error(result, "empty.ti1", "no patches")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["empty.ti1"]  # no journal left
 
@@ -100,7 +104,7 @@ def test_the_dry_run_of_a_big_chart_is_estimated_from_a_sample(tmp_path):
 
     count = 3 * EXACT_TRIAL_MAX_PATCHES
     write_ti1(tmp_path / "big.ti1", np.random.default_rng(1).random((count, 3)))
-    result = run_calib("measure", "big.ti1", "--dry-run", cwd=tmp_path)
+    result = run_calib_in_process("measure", "big.ti1", "--dry-run", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     found = re.search(r"about (\d+) s of measuring for (\d+) patches: (\d+) of them", result.stdout)
     assert found, result.stdout
