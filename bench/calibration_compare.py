@@ -86,13 +86,13 @@ def _row(preset: str, tone: str, tool: str, quality: str, score: CalibrationScor
             **more, "score": score.to_dict()}  # fmt: skip
 
 
-def run_tristim(preset: str, tone: str, work: Path) -> dict[str, object]:
-    """Run ``calib calibrate`` on the simulated display; score the ``.cal`` it writes."""
+def run_tristim(preset: str, tone: str, work: Path, seed: int) -> dict[str, object]:
+    """Run ``calib calibrate`` on the simulator (its meter noise by ``seed``); score the .cal."""
     work.mkdir(parents=True, exist_ok=True)
     profile = work / f"{preset}.icc"
     command = [
         sys.executable, "-m", "calib", "calibrate", "--white", WHITE_ARG, "--tone", tone,
-        "--display", preset, "-o", str(profile), "--json",
+        "--display", preset, "--seed", str(seed), "-o", str(profile), "--json",
     ]  # fmt: skip
     start = time.perf_counter()
     result = subprocess.run(
@@ -105,7 +105,7 @@ def run_tristim(preset: str, tone: str, work: Path) -> dict[str, object]:
     readings = int(phases["characterisation"]) + int(phases["refinement"])
     profile_readings = int(report.get("readings", {}).get("profile", 0))
     score = score_cal_file(preset, profile.with_suffix(".cal"), D65_XY, tone)
-    return _row(preset, tone, "tristim", "", score, readings=readings,
+    return _row(preset, tone, "tristim", f"s{seed}", score, readings=readings,
                 profile_readings=profile_readings, phases=phases, seconds=round(seconds, 1),
                 met=report["calibration"].get("met"))  # fmt: skip
 
@@ -131,6 +131,9 @@ def _jobs(args: argparse.Namespace, work: Path, fakes: dict[str, Path]) -> list[
                 jobs.append(
                     (run_argyll, preset, tone, quality, fakes[preset], where, args.cache_dir)
                 )
+            for seed in args.seeds if args.tristim else ():
+                where = work / f"tristim-{preset}-{tone.replace(':', '')}-s{seed}"
+                jobs.append((run_tristim, preset, tone, where, seed))
     return jobs
 
 
@@ -143,24 +146,27 @@ def collect(args: argparse.Namespace, work: Path) -> list[dict]:
             lambda p: make_fake_icc(p, args.cache_dir), args.presets)))  # fmt: skip
         print(f"fake.icc ready ({time.perf_counter() - START:.0f} s)", file=sys.stderr)
         args.fake_errors = {p: fake_icc_error(p, fakes[p]) for p in args.presets}
-        futures = [pool.submit(job[0], *job[1:]) for job in _jobs(args, work, fakes)]
-        rows = [future.result() for future in futures]
+        jobs = _jobs(args, work, fakes)
+        futures = [pool.submit(job[0], *job[1:]) for job in jobs]
+        rows = []
+        for job, future in zip(jobs, futures):
+            try:
+                rows.append(future.result())
+            except (subprocess.SubprocessError, KeyError, ValueError, OSError) as error:
+                print(f"{job[0].__name__} {job[1:4]} failed: {error}", file=sys.stderr)
     for preset in args.presets:
         for tone in args.tones:
             rows.append(_row(preset, tone, "none", "", score_calibration(
                 preset, identity, D65_XY, tone), readings=0))  # fmt: skip
-            if args.tristim:
-                try:
-                    rows.append(run_tristim(preset, tone, work / f"tristim-{preset}"))
-                except (subprocess.SubprocessError, KeyError, ValueError, OSError) as error:
-                    print(f"tristim on {preset} {tone} failed: {error}", file=sys.stderr)
     return rows
 
 
 def _label(row: dict) -> str:
     if row["tool"] == "dispcal":
         return f"dispcal -q{row['quality']}"
-    return "uncalibrated" if row["tool"] == "none" else "tristim"
+    if row["tool"] == "tristim":
+        return f"tristim seed {row['quality'][1:]}"
+    return "uncalibrated"
 
 
 def _cells(row: dict) -> list[str]:
@@ -211,7 +217,7 @@ def chart(rows: list[dict], path: Path) -> None:
         (axes[1], "grey_balance_mean", "grey balance ΔC*ab mean (greys ≥ 1 % of white)"),
     ):
         for row in rows:
-            label = _label(row)
+            label = "tristim" if row["tool"] == "tristim" else _label(row)
             if label not in colours:
                 continue
             axis.scatter(row["readings"], row["score"][key], c=colours[label],
@@ -245,8 +251,17 @@ for `gamma:2.2` (technical exponent, black offset all on the output) and `-G2.4 
 BT.1886 (`dispcal.html`: 'Use "-G2.4 -f0" for BT.1886'), native luminance, `-k` left at
 its automatic default. tristim runs `calib calibrate --white 0.3127,0.3290 --tone T
 --display PRESET -o P.icc --json` on its own simulator (meter noise included) and writes
-`P.cal`; its calibration readings are `readings.characterisation + readings.refinement`
-from `--json`, the profile measured afterwards is shown separately.
+`P.cal`, with `--seed 0`, `1` and `2` (one row each); its calibration readings are
+`readings.characterisation + readings.refinement` from `--json`, the profile measured
+afterwards is shown separately.
+
+The two tools do not see equally noisy readings. dispcal's fake display adds uniform noise
+of ±0.02 X, ±0.01 Y, ±0.04 Z cd/m² at a 120.4 cd/m² white (about 0.01 % of white, and
+nothing proportional), while tristim's simulated colorimeter adds 0.2 % proportional
+Gaussian noise per component plus a 0.003 cd/m² floor, so a single white reading of it is
+off by about 0.2-0.5 ΔE2000 in chromaticity (the same seed gives the same relative errors
+on every display, which is why some tristim rows agree across displays). dispcal's figures
+include instead the error of the fake.icc (table below), which it calibrates to.
 
 Every `.cal` is scored by the same scorer on the *true* display: the curves go into the
 simulator's video LUT (8-bit input codes, 16-bit LUT output, no meter noise) and the 256
@@ -295,16 +310,16 @@ def goals(rows: list[dict]) -> str:
     """
     by_key = {(r["display"], r["tone"], _label(r)): r for r in rows}
     lines = [
-        "| display | tone | tristim calibration + profile | dispcal -ql | readings goal "
+        "| display | tone | tristim | calibration + profile | dispcal -ql | readings goal "
         "| figures worse than dispcal -qm + 0.05 |",
-        "|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|",
     ]
     for display, tone, label in sorted(by_key):
         low, medium = (
             by_key.get((display, tone, "dispcal -ql")),
             by_key.get((display, tone, "dispcal -qm")),
         )
-        if label != "tristim" or low is None or medium is None:
+        if not label.startswith("tristim") or low is None or medium is None:
             continue
         ours = by_key[(display, tone, label)]
         total = ours["readings"] + ours.get("profile_readings", 0)
@@ -315,9 +330,9 @@ def goals(rows: list[dict]) -> str:
             if ours["score"][key] > medium["score"][key] + GOAL_MARGIN
         ]
         lines.append(
-            f"| {display} | {tone} | {ours['readings']} + {ours.get('profile_readings', 0)} "
-            f"= {total} | {low['readings']} | {'met' if met else 'missed'} "
-            f"| {'; '.join(worse) or 'none'} |"
+            f"| {display} | {tone} | {label[8:]} | {ours['readings']} + "
+            f"{ours.get('profile_readings', 0)} = {total} | {low['readings']} | "
+            f"{'met' if met else 'missed'} | {'; '.join(worse) or 'none'} |"
         )
     return "\n".join(lines) if len(lines) > 2 else ""
 
@@ -382,6 +397,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--tones", default=",".join(TONES))
     parser.add_argument("--cache-dir", type=Path, default=DEFAULT_CACHE)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--seeds", default="0,1,2", help="tristim's simulator seeds")
     parser.add_argument("--no-tristim", action="store_true")
     parser.add_argument("--no-docs", action="store_true", help="write no docs, chart or JSON")
     parser.add_argument(
@@ -391,6 +407,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args.presets = [p for p in args.presets.split(",") if p]
     args.qualities = [q for q in args.qualities.split(",") if q]
     args.tones = [t for t in args.tones.split(",") if t]
+    args.seeds = [int(x) for x in args.seeds.split(",") if x]
     return args
 
 
