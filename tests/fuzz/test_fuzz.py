@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from profiles.errors import FileFormatError
 from tests.fuzz.corpus import make_corpus
-from tests.helpers import run_calib
+from tests.helpers import run_calib_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The bounds every case must end within.
@@ -57,7 +57,7 @@ def _seeds(folder: Path) -> dict[str, Path]:
         description="fuzz seed",
     )
     write_profile(profile, folder / "good.icc")
-    stopped = run_calib(
+    stopped = run_calib_in_process(
         "calibrate", "-o", "run.icc", "--patches", "8", "--verify", "4", "--settle", "0.1",
         "--sim-stop-after", "12", cwd=folder,
     )  # fmt: skip
