@@ -26,7 +26,7 @@ import pytest
 
 from profiles import lcms
 from profiles.argyll import read_ti3
-from tests.helpers import run_calib
+from tests.helpers import run_calib, run_calib_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
 START_S = 30.0  # generous: the simulation imports colour
@@ -287,7 +287,7 @@ def test_no_resolve_client_is_a_one_line_error(tmp_path: Path) -> None:
 def test_generator_choices_that_cannot_work_are_one_line_errors(
     tmp_path: Path, args: tuple[str, ...], message: str
 ) -> None:
-    result = run_calib("calibrate", *args, cwd=tmp_path, timeout_s=60)
+    result = run_calib_in_process("calibrate", *args, cwd=tmp_path)
     assert result.returncode == 1
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(message), result.stderr
