@@ -157,6 +157,11 @@ def format_calibration_report(report: CalibrationReport) -> str:
         f"Measured       {report.patches.measured} patches in "
         f"{report.measuring_time_s:.1f} s of instrument time"
     )
+    if report.calibration is not None:
+        from calib.calibration.report import calibration_lines
+
+        lines += calibration_lines(report.calibration, report.patches.measured)
+        lines.append(f"Calibration    {report.cal_file} (and the profile's vcgt)")
     lines.append(f"Measurements   {report.measurements}")
     lines.append(f"Profile        {report.profile}")
     return "\n".join(lines)

@@ -82,14 +82,18 @@ def _reachable(model: XYZPredictor, XYZ: NDArray[np.float64]) -> NDArray[np.bool
 
 
 def _max_luminance(model: XYZPredictor, direction: NDArray[np.float64], top_cd_m2: float) -> float:
-    """The brightest Y at which ``direction`` (XYZ at Y = 1) is reachable, by two grids."""
+    """The brightest Y at which ``direction`` (XYZ at Y = 1) is reachable, by three grids.
+
+    Reachability is not monotone from 0 (near black the display's own black leak
+    dominates), so each grid keeps its brightest reachable point.
+    """
     low, high = 0.0, top_cd_m2
     for _ in range(3):
         grid = np.linspace(low, high, 33)[1:]
         met = _reachable(model, grid[:, None] * direction)
-        if not met[0]:
+        if not met.any():
             return low
-        last = int(np.argmin(met)) - 1 if not met.all() else len(grid) - 1
+        last = int(np.flatnonzero(met)[-1])
         low = float(grid[last])
         if last == len(grid) - 1:
             return low

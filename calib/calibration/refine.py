@@ -28,9 +28,10 @@ if TYPE_CHECKING:
 __all__ = ["REFINE_LEVELS", "GreyPass", "MeasureGreys", "Refinement", "refine", "sample_curves"]
 
 #: The grey inputs a first pass measures (8-bit code values, so every link shows them
-#: exactly): 5 % and each tenth.
+#: exactly): 5 % and each tenth, white three times (its reading sets the white point, and
+#: a meter's noise is largest there).
 REFINE_LEVELS = tuple(
-    round(v * 255) / 255 for v in (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+    round(v * 255) / 255 for v in (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.0, 1.0)
 )
 
 #: Measure greys ``v`` (K,) through ``curves`` (N, 3) in pass ``index``; return XYZ (K, 3).
@@ -66,11 +67,12 @@ class Refinement:
         return sample_curves(self.targets_XYZ_cd_m2, v)
 
     def final_greys(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Return each level's latest reading through the final curves: v (K,), XYZ (K, 3)."""
+        """Return each level's latest readings (averaged where read more than once in a pass)
+        through the final curves: v (K,), XYZ (K, 3)."""
         latest: dict[float, NDArray[np.float64]] = {}
         for grey_pass in self.passes:
-            for v, XYZ in zip(grey_pass.v, grey_pass.XYZ_cd_m2, strict=True):
-                latest[float(v)] = XYZ
+            for v in np.unique(grey_pass.v):
+                latest[float(v)] = grey_pass.XYZ_cd_m2[grey_pass.v == v].mean(axis=0)
         v = np.array(sorted(latest))
         return v, np.array([latest[k] for k in v]).reshape(-1, 3)
 
@@ -204,7 +206,7 @@ def refine(
             model.XYZ_cd_m2(sample_curves(curves, todo)),
             white,
         )
-        if float(np.max(moved)) < 0.25 * accuracy_dE or readings + len(todo) > budget:
+        if float(np.max(moved)) < 0.5 * accuracy_dE or readings + len(todo) > budget:
             break
         curves = corrected
     met = bool(passes) and float(np.mean(passes[-1].delta_E)) <= accuracy_dE

@@ -153,7 +153,11 @@ def run_calibration_phase(
         v: NDArray[np.float64], curves: NDArray[np.float64], index: int
     ) -> NDArray[np.float64]:
         runner.generator = load_curves(runner.generator, curves, link_bits=link_bits)
-        pass_ids = [f"{_PREFIX}p{index}-{round(float(level) * 255):03d}" for level in v]
+        codes = [round(float(level) * 255) for level in v]
+        pass_ids = [
+            f"{_PREFIX}p{index}-{c:03d}{'abcdefgh'[codes[:k].count(c)]}"
+            for k, c in enumerate(codes)
+        ]
         return _read(runner, np.repeat(v[:, None], 3, axis=1), pass_ids, done)
 
     refinement = refine(

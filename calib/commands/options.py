@@ -403,10 +403,10 @@ def calibration_options(function: F) -> F:
             click.option(
                 "--calibration-budget",
                 type=click.IntRange(min=0),
-                default=40,
+                default=39,
                 show_default=True,
                 metavar="N",
-                help="Readings the refinement passes may take.",
+                help="Readings the refinement passes may take (13 a pass).",
             ),
             click.option(
                 "--calibration/--no-calibration",

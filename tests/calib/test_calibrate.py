@@ -100,8 +100,9 @@ def test_heldout_error_predicts_fresh_readings_of_new_patches(tmp_path, preset):
 @pytest.mark.parametrize("kind", ["unplug", "interrupt"])
 def test_interrupted_run_resumes_without_remeasuring(tmp_path, kind):
     result = run_calib(
-        "calibrate", "-o", "r.icc", "--sim-stop-after", "20", "--sim-stop-kind", kind, cwd=tmp_path
-    )
+        "calibrate", "-o", "r.icc", "--no-calibration", "--sim-stop-after", "20",
+        "--sim-stop-kind", kind, cwd=tmp_path,
+    )  # fmt: skip
     assert result.returncode != 0
     assert "Traceback" not in result.stderr
     journal = tmp_path / "r.journal.ti3"

@@ -12,7 +12,7 @@ import pytest
 from profiles.icc import read_profile
 from tests.helpers import run_calib
 
-FAST = ("--patches", "8", "--verify", "4", "--settle", "0.1")
+FAST = ("--patches", "8", "--verify", "4", "--settle", "0.1", "--no-calibration")
 
 
 def interrupted_run(tmp_path: Path, *options: str, kind: str = "interrupt") -> list[str]:
@@ -98,7 +98,7 @@ def test_a_run_killed_at_any_reading_resumes_with_no_reading_lost_or_doubled(
     taken before the kill are kept as they were."""
     from profiles.argyll import read_ti3
 
-    base = ("calibrate", "-o", "k.icc", "--settle", "0.1", "--seed", "5")
+    base = ("calibrate", "-o", "k.icc", "--settle", "0.1", "--seed", "5", "--no-calibration")
     killed = run_calib(
         *base, "--sim-stop-after", str(killed_after), "--sim-stop-kind", "kill", cwd=tmp_path
     )

@@ -1,0 +1,220 @@
+"""calib calibrate calibrates: targets, curves, refinement, outputs, resume."""
+
+from __future__ import annotations
+
+import json
+import re
+import shlex
+import subprocess
+from pathlib import Path
+
+import colour
+import numpy as np
+import pytest
+
+from calib.calibrate import run_calibration
+from calib.calibration.curves import levels_kept, white_direction
+from calib.calibration.targets import parse_target, parse_tone, parse_white, tone_Y_cd_m2
+from calib.colorimetry import XYZ_to_Lab_relative, delta_E2000
+from calib.devices import Devices
+from calib.errors import CalibError
+from calib.specs import run_specs
+from drivers.sim import make_simulation
+from profiles.argyll.cal import read_cal
+from profiles.icc import read_profile
+from tests.helpers import run_calib
+
+QUIET = {"noise_fraction": 0.0, "noise_floor_cd_m2": 0.0}
+SMALL = {"patches": 8, "verify": 4, "ramp_steps": 3, "grey_steps": 3, "settle_time_s": 1.0}
+
+
+# -- targets ------------------------------------------------------------------------------
+
+
+def test_named_and_cct_whites_are_the_cie_chromaticities() -> None:
+    assert parse_white("D65").xy == (0.3127, 0.3290)
+    assert parse_white("d50").xy == (0.3457, 0.3585)
+    daylight = colour.temperature.CCT_to_xy_CIE_D(5000)
+    assert parse_white("5000K").xy == pytest.approx(tuple(daylight))
+    planck = colour.temperature.CCT_to_xy_Kang2002(3200)
+    assert parse_white("3200K:planckian").xy == pytest.approx(tuple(planck))
+    assert parse_white("0.3,0.31").xy == (0.3, 0.31)
+    assert parse_white("native").native
+
+
+@pytest.mark.parametrize(
+    ("white", "tone", "luminance", "black", "message"),
+    [
+        ("0.9,0.9", "gamma:2.2", "native", 1.0, "--white 0.9,0.9: x + y must be below 1"),
+        ("0.02,0.9", "gamma:2.2", "native", 1.0, "outside the spectral locus"),
+        ("2000K", "gamma:2.2", "native", 1.0, "daylight CCT must be 4000..25000 K"),
+        ("purple", "gamma:2.2", "native", 1.0, "--white purple: not a white"),
+        ("D65", "gamma:0", "native", 1.0, "--tone gamma:0: the exponent must be 0.5..5"),
+        ("D65", "gamma:x", "native", 1.0, "--tone gamma:x: the exponent"),
+        ("D65", "pq", "native", 1.0, "--tone pq: not a tone curve"),
+        ("D65", "srgb", "-5", 1.0, "--luminance -5: must be above 0"),
+        ("D65", "srgb", "bright", 1.0, "--luminance bright: give native"),
+        ("D65", "srgb", "native", 1.5, "--black-output 1.5: must be 0..1"),
+    ],
+)
+def test_a_target_that_makes_no_sense_is_refused(white, tone, luminance, black, message) -> None:
+    with pytest.raises(CalibError, match=re.escape(message)):
+        parse_target(white, luminance, tone, black)
+
+
+def test_tone_curves_follow_their_formulas() -> None:
+    v = np.linspace(0.0, 1.0, 11)
+    Lw, Lb = 120.0, 0.3
+
+    def Y(tone: str, f: float = 1.0) -> np.ndarray:
+        return tone_Y_cd_m2(parse_tone(tone), v, white_cd_m2=Lw, black_cd_m2=Lb, black_output=f)
+
+    # gamma:G with the black offset on the output (dispcal -G G -f1)
+    assert Y("gamma:2.2") == pytest.approx(Lb + (Lw - Lb) * v**2.2)
+    # ITU-R BT.1886: L = a·max(V + b, 0)^2.4 with the measured white and black
+    a = (Lw ** (1 / 2.4) - Lb ** (1 / 2.4)) ** 2.4
+    b = Lb ** (1 / 2.4) / (Lw ** (1 / 2.4) - Lb ** (1 / 2.4))
+    assert Y("bt1886") == pytest.approx(a * (v + b) ** 2.4)
+    # gamma:2.4 with all of the offset on the input is BT.1886
+    assert Y("gamma:2.4", 0.0) == pytest.approx(Y("bt1886"))
+    # advertised: the ideal power's output at 50 % input (dispcal -g)
+    half = tone_Y_cd_m2(
+        parse_tone("gamma-advertised:2.2"), [0.5], white_cd_m2=Lw, black_cd_m2=Lb, black_output=1
+    )
+    assert half[0] == pytest.approx(Lw * 0.5**2.2)
+    # sRGB and L* with no black are the IEC 61966-2-1 and CIE curves
+    zero = {"white_cd_m2": 100.0, "black_cd_m2": 0.0, "black_output": 1.0}
+    srgb = tone_Y_cd_m2(parse_tone("srgb"), v, **zero)
+    assert srgb == pytest.approx(100 * colour.models.eotf_sRGB(v))
+    lstar = tone_Y_cd_m2(parse_tone("lstar"), [0.5], **zero)
+    assert colour.colorimetry.lightness_CIE1976(lstar[0]) == pytest.approx(50.0)
+    for tone in ("gamma:2.2", "srgb", "lstar", "bt1886"):
+        assert Y(tone)[0] == pytest.approx(Lb) and Y(tone)[-1] == pytest.approx(Lw)
+
+
+def test_a_bad_target_stops_the_command_before_anything_is_measured(tmp_path: Path) -> None:
+    result = run_calib("calibrate", "-o", "x.icc", "--white", "0.9,0.9", cwd=tmp_path)
+    assert result.returncode != 0
+    assert result.stderr.strip().splitlines() == [
+        "calib: error: --white 0.9,0.9: x + y must be below 1 (a chromaticity)"
+    ]
+    assert not list(tmp_path.iterdir())  # no journal: nothing was measured
+
+
+# -- a whole calibration on the simulator -------------------------------------------------
+
+
+def _calibrated(tmp_path: Path, preset: str, **target: object):
+    display, meter, generator = make_simulation(preset, seed=3, colorimeter_kwargs=QUIET)
+    devices = Devices(generator, meter, display.clock)
+    specs = run_specs(
+        output=tmp_path / f"{preset}.icc", preset=preset, calibration=True, **SMALL, **target
+    )
+    return display, run_calibration(specs, devices=devices)
+
+
+def _truth(display, curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    v = np.arange(256) / 255
+    display.load_video_lut(curves)
+    XYZ = display.XYZ_cd_m2(np.repeat(v[:, None], 3, axis=1))
+    display.load_video_lut(None)
+    return v, XYZ
+
+
+@pytest.mark.parametrize(("preset", "tone"), [("ips", "gamma:2.2"), ("wide", "bt1886")])
+def test_the_curves_bring_the_true_display_to_the_target(tmp_path: Path, preset, tone) -> None:
+    display, report = _calibrated(tmp_path, preset, white="0.3127,0.3290", tone=tone)
+    calibration = report.calibration
+    assert calibration is not None
+    resolved = calibration.resolved
+    v, XYZ = _truth(display, calibration.curves)
+    target_white = white_direction(resolved.white_xy) * XYZ[-1, 1]
+    Lab = XYZ_to_Lab_relative(XYZ, target_white)
+    assert float(delta_E2000(Lab[-1], [100.0, 0.0, 0.0])) < 0.3  # the white
+    bright = XYZ[:, 1] >= 0.01 * XYZ[-1, 1]
+    assert np.hypot(Lab[bright, 1], Lab[bright, 2]).mean() < 0.3  # grey balance
+    black = XYZ[0, 1]
+    aimed = tone_Y_cd_m2(
+        parse_tone(tone), v, white_cd_m2=XYZ[-1, 1], black_cd_m2=black, black_output=1.0
+    )
+    tone_dE = delta_E2000(
+        Lab, XYZ_to_Lab_relative(aimed[:, None] * white_direction(resolved.white_xy), target_white)
+    )
+    assert tone_dE[bright].mean() < 0.4
+    assert min(levels_kept(calibration.curves)) >= 230
+    assert calibration.readings["characterisation"] == 16
+    assert 0 < calibration.readings["refinement"] <= 39
+
+
+def test_the_profile_carries_the_curves_and_the_cal_file_holds_them(tmp_path: Path) -> None:
+    _, report = _calibrated(tmp_path, "ips", tone="srgb")
+    curves = report.calibration.curves
+    profile = read_profile(report.profile)
+    assert profile.vcgt is not None and profile.vcgt.shape == (1024, 3)
+    assert np.abs(profile.vcgt - curves).max() <= 0.5 / 65535 + 1e-12
+    cal = read_cal(report.cal_file, require_monotone=True)
+    assert np.abs(cal.curves - curves).max() < 1e-7
+    assert cal.keywords["TARGET_GAMMA"].strip('"') == "sRGB"
+    dump = subprocess.run(
+        ["iccdump", "-v", "3", "-t", "vcgt", str(report.profile)],
+        capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=30, check=True,
+    )  # fmt: skip
+    assert "Entries = 1024" in dump.stdout or "1024" in dump.stdout
+    out = report.to_json()["calibration"]
+    assert set(out["before"]) >= {"white_xy", "white_CCT_K", "white_delta_E2000", "contrast"}
+    assert set(out["after"]["gamma"]) == {"10%", "50%", "90%"}
+    assert out["readings"] == report.calibration.readings
+
+
+def test_an_unreachable_target_is_clipped_and_said(tmp_path: Path) -> None:
+    display, report = _calibrated(tmp_path, "ips", white="0.25,0.60", luminance="5000")
+    notes = report.calibration.resolved.notes
+    assert any("outside the display's gamut" in n for n in notes), notes
+    assert any("above the display's peak" in n for n in notes), notes
+    _, XYZ = _truth(display, report.calibration.curves)
+    assert XYZ[-1, 1] < 5000
+    # the aimed white is a real one: the display shows it
+    aimed = report.calibration.resolved.white_xy
+    shown = colour.XYZ_to_xy(XYZ[-1])
+    assert np.hypot(*(np.asarray(aimed) - shown)) < 0.003
+
+
+# -- the command line: report, journal, resume --------------------------------------------
+
+
+def test_an_interrupted_calibration_resumes_from_its_journal(tmp_path: Path) -> None:
+    fast = ("--patches", "8", "--verify", "4", "--ramp-steps", "3", "--grey-steps", "3")
+    stopped = run_calib(
+        "calibrate", "-o", "c.icc", "--settle", "0.05", *fast, "--tone", "bt1886",
+        "--sim-stop-after", "24", "--sim-stop-kind", "unplug", cwd=tmp_path,
+    )  # fmt: skip
+    assert stopped.returncode == 1, stopped.stderr
+    hint = re.search(r"Resume with: calib (.*)$", stopped.stderr.strip())
+    assert hint, stopped.stderr
+    journal = (tmp_path / "c.journal.ti3").read_text()
+    assert journal.count("\ncal-") == 24  # every reading before the stop was kept
+    resumed = run_calib(*shlex.split(hint.group(1)), "--json", cwd=tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    report = json.loads(resumed.stdout)
+    assert report["calibration"]["target"].endswith("tone BT.1886")
+    assert report["calibration"]["readings"]["characterisation"] == 16
+    curves = read_cal(tmp_path / "c.cal").curves
+    # the finished journal replays to the same curves with nothing measured
+    again = run_calib(
+        "calibrate", "-o", "c.icc", "--resume", "c.journal.ti3", "--json", cwd=tmp_path
+    )
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout)["patches"]["measured"] == 0
+    # (the same to the journal's 8 decimals: the live run used its readings unrounded)
+    assert np.abs(read_cal(tmp_path / "c.cal").curves - curves).max() < 1e-5
+
+
+def test_no_calibration_profiles_the_display_as_it_is(tmp_path: Path) -> None:
+    result = run_calib(
+        "calibrate", "-o", "p.icc", "--settle", "0.05", "--patches", "8", "--verify", "4",
+        "--no-calibration", "--json", cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "calibration" not in json.loads(result.stdout)
+    assert read_profile(tmp_path / "p.icc").vcgt is None
+    assert not (tmp_path / "p.cal").exists()
