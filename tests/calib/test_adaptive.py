@@ -28,7 +28,7 @@ from calib.verify import model_delta_E
 from drivers.sim import SimulatedDisplay, make_simulation
 from drivers.sim.unplug import GlitchAt
 from profiles.argyll import read_ti3
-from tests.helpers import run_calib
+from tests.helpers import run_calib, run_calib_in_process
 
 TRUTH_RGB = np.random.default_rng(123).random((600, 3))
 
@@ -187,20 +187,20 @@ def test_cli_calibrate_adaptively_reports_how_it_went(tmp_path: Path) -> None:
     assert report["patches"]["fit"] < 40 and report["patches"]["verify"] == 16
     assert report["heldout_dE2000"]["method"] == "verification patches, not fitted"
     assert "cross-validates at" in result.stderr
-    text = run_calib("calibrate", "--accuracy", "0.4", "-o", "t.icc", cwd=tmp_path)
+    text = run_calib_in_process("calibrate", "--accuracy", "0.4", "-o", "t.icc", cwd=tmp_path)
     assert "Adaptive       " in text.stdout and "Measured       " in text.stdout
 
 
 def test_dry_run_prints_the_plan_and_its_time_and_measures_nothing(tmp_path: Path) -> None:
-    fixed = run_calib("calibrate", "--dry-run", cwd=tmp_path)
+    fixed = run_calib_in_process("calibrate", "--dry-run", cwd=tmp_path)
     assert fixed.returncode == 0, fixed.stderr
     assert "Plan           95 patches: 63 to fit" in fixed.stdout
     assert "Estimate       " in fixed.stdout and "simulated display 'ips'" in fixed.stdout
-    adaptive = run_calib("measure", "--dry-run", "--accuracy", "0.4", cwd=tmp_path)
+    adaptive = run_calib_in_process("measure", "--dry-run", "--accuracy", "0.4", cwd=tmp_path)
     assert adaptive.returncode == 0, adaptive.stderr
     assert "adaptive: a start set of 22 patches" in adaptive.stdout
     assert adaptive.stderr == ""  # the trial run's progress is not shown
-    real = run_calib(
+    real = run_calib_in_process(
         "calibrate", "--dry-run", "--meter", "k10", "--port", "/dev/null", cwd=tmp_path
     )
     assert real.returncode == 0, real.stderr
@@ -211,7 +211,7 @@ def test_dry_run_prints_the_plan_and_its_time_and_measures_nothing(tmp_path: Pat
 def test_a_budget_below_the_start_set_is_refused_before_anything_is_written(
     tmp_path: Path,
 ) -> None:
-    result = run_calib("calibrate", "--accuracy", "0.5", "--patches", "10", cwd=tmp_path)
+    result = run_calib_in_process("calibrate", "--accuracy", "0.5", "--patches", "10", cwd=tmp_path)
     assert result.returncode == 1
     assert result.stderr.strip() == (
         "calib: error: --patches 10 is below the 22 patches of the start set"
@@ -224,17 +224,19 @@ def test_measure_refuses_adaptive_options_with_a_chart(tmp_path: Path) -> None:
     from profiles.argyll import write_ti1
 
     write_ti1(chart, np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]]))
-    result = run_calib("measure", str(chart), "--accuracy", "0.5", cwd=tmp_path)
+    result = run_calib_in_process("measure", str(chart), "--accuracy", "0.5", cwd=tmp_path)
     assert result.returncode == 2
     assert "not with a CHART" in result.stderr and "Traceback" not in result.stderr
 
 
 def test_an_interrupted_measure_says_to_resume_with_measure(tmp_path: Path) -> None:
-    result = run_calib(
+    result = run_calib_in_process(
         "measure", "--accuracy", "0.5", "-o", "m.ti3", "--sim-stop-after", "5", cwd=tmp_path
     )
     assert result.returncode == 1
     assert "Resume with: calib measure --resume m.journal.ti3 -o m.ti3" in result.stderr
-    resumed = run_calib("measure", "--resume", "m.journal.ti3", "-o", "m.ti3", cwd=tmp_path)
+    resumed = run_calib_in_process(
+        "measure", "--resume", "m.journal.ti3", "-o", "m.ti3", cwd=tmp_path
+    )
     assert resumed.returncode == 0, resumed.stderr
     assert "Adaptive       22 patches fitted" in resumed.stdout
