@@ -18,7 +18,7 @@ from calib.timing.latency import (
 from calib.timing.order import order_for_settling
 from drivers.base import Reading
 from drivers.sim import SimulatedPatternGenerator, make_simulation
-from tests.helpers import run_calib
+from tests.helpers import run_calib, run_calib_in_process
 
 
 def true_settle_s(display, tolerance: float = 0.01) -> float:
@@ -171,12 +171,14 @@ def test_latency_command_on_the_simulator() -> None:
     report = json.loads(result.stdout)
     assert report["settle_time_s"] > report["update_delay_s"] >= 0
     assert len(report["transitions"]) == 2
-    text = run_calib("latency", "--display", "woled")
+    text = run_calib_in_process("latency", "--display", "woled")
     assert text.returncode == 0 and "Settle time" in text.stdout
 
 
 def test_latency_command_refuses_manual_patches() -> None:
-    result = run_calib("latency", "--meter", "k10", "--port", "/dev/null", "--pattern", "manual")
+    result = run_calib_in_process(
+        "latency", "--meter", "k10", "--port", "/dev/null", "--pattern", "manual"
+    )
     assert result.returncode == 1
     assert result.stderr.strip().splitlines() == [
         "calib: error: calib latency needs a pattern generator it drives (sim, window, "
