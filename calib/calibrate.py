@@ -422,7 +422,22 @@ def _profiled(taken: Measurements, fit: FitSpec, output: Path) -> CalibrationRep
         measuring_time_s=taken.measuring_time_s,
         adaptive=None if taken.adaptive is None else taken.adaptive.summary(),
         calibration=taken.calibration,
+        verification=(
+            plan.RGB[verify_mask],
+            XYZ[verify_mask],
+            tuple(np.asarray(plan.sample_ids)[verify_mask].tolist()),
+        ),
+        white_black=_white_black(plan.RGB, XYZ),
     )
+
+
+def _white_black(RGB: NDArray[np.float64], XYZ: NDArray[np.float64]) -> tuple[Any, Any]:
+    """The mean readings of white (RGB 1) and black (RGB 0), None where not measured."""
+    out = []
+    for level in (1.0, 0.0):
+        rows = np.all(np.isclose(RGB, level), axis=1)
+        out.append(XYZ[rows].mean(axis=0) if rows.any() else None)
+    return out[0], out[1]
 
 
 def _cal_rows(curves: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -155,6 +155,10 @@ class CalibrationReport:
     #: The calibration phase of a calibrating run, and the ``.cal`` written.
     calibration: CalibrationResult | None = None
     cal_file: Path | None = None
+    #: The held-out patches (RGB, XYZ cd/m², sample ids) and the white and black read
+    #: (for ``--html``; not in ``--json``).
+    verification: tuple[Any, Any, tuple[str, ...]] | None = None
+    white_black: tuple[Any, Any] = (None, None)
 
     @property
     def all_warnings(self) -> tuple[str, ...]:

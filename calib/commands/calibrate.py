@@ -57,7 +57,14 @@ def interrupted(journal: JournalSpec) -> NoReturn:
 @plan_options
 @calibration_options
 @click.option("--description", default=None, help="Profile description.")
-def command(as_json: bool, dry_run: bool, **options: Any) -> None:
+@click.option(
+    "--html",
+    "html",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Also write the verification report of this run (one self-contained page).",
+)
+def command(as_json: bool, dry_run: bool, html: Path | None, **options: Any) -> None:
     """Measure the display, fit a model, write an ICC profile and print the report.
 
     By default a fixed plan (white, black, ramps, space filling, then verification
@@ -81,6 +88,10 @@ def command(as_json: bool, dry_run: bool, **options: Any) -> None:
         report = run_calibration(specs, progress=progress, ask=terminal_prompt())
     except KeyboardInterrupt:
         interrupted(specs.journal)
+    if html is not None:
+        from calib.calibration.html import write_calibration_html
+
+        write_calibration_html(html, report)
     if as_json:
         click.echo(json.dumps(report.to_json()))
     else:

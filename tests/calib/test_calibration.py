@@ -218,3 +218,14 @@ def test_no_calibration_profiles_the_display_as_it_is(tmp_path: Path) -> None:
     assert "calibration" not in json.loads(result.stdout)
     assert read_profile(tmp_path / "p.icc").vcgt is None
     assert not (tmp_path / "p.cal").exists()
+
+
+def test_calibrate_html_is_the_verification_report_of_the_run(tmp_path: Path) -> None:
+    from calib.calibration.html import write_calibration_html
+
+    _, report = _calibrated(tmp_path, "ips", tone="gamma:2.2")
+    page = write_calibration_html(tmp_path / "run.html", report).read_text()
+    assert "held-out verification (4 patches, not fitted)" in page
+    assert "Calibration" in page and "<svg" in page
+    assert "http://" not in page and "https://" not in page and "<script" not in page
+    assert f"{report.calibration.readings['refinement']}" in page
