@@ -351,8 +351,9 @@ def write_section(text: str, doc: Path = DOC) -> None:
 
 def section(rows: list[dict], seconds: float, args: argparse.Namespace) -> str:
     """Return the docs section: how to run, method, the run's facts, the table, the chart."""
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
-                            capture_output=True, text=True).stdout.strip()  # fmt: skip
+    git = ["git", "rev-parse", "--short", "HEAD"]
+    commit = args.commit or subprocess.run(git, cwd=ROOT, capture_output=True, text=True).stdout
+    commit = commit.strip() or "(unknown)"
     tristim = (
         ""
         if args.tristim
@@ -368,7 +369,9 @@ python bench/calibration_compare.py --presets ips --qualities l --no-docs   # a 
 {METHOD}
 Run of {dt.date.today().isoformat()}: ArgyllCMS 2.3.1, tristim at commit {commit},
 {len(args.presets)} displays, {seconds / 60:.1f} min wall time on 2 shared cores
-(`--jobs {args.jobs}`; the fake.icc profiles were {args.fake_note}).
+(`--jobs {args.jobs}`; the fake.icc profiles were {args.fake_note}; building the four
+takes one `colprof` run each, 3 min on an idle core, 12 min for all four two at a time on
+the shared machine).
 Raw figures: `{args.json_rel}`.
 {tristim}
 How far each `fake.icc` is from its display's truth (`xicclu -ff -ia` against the simulator
@@ -398,6 +401,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--cache-dir", type=Path, default=DEFAULT_CACHE)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--seeds", default="0,1,2", help="tristim's simulator seeds")
+    parser.add_argument("--commit", default="", help="the commit run (from a snapshot)")
+    parser.add_argument("--from-json", type=Path, help="write docs and chart from a raw file")
     parser.add_argument("--no-tristim", action="store_true")
     parser.add_argument("--no-docs", action="store_true", help="write no docs, chart or JSON")
     parser.add_argument(
@@ -422,9 +427,15 @@ def main(argv: list[str] | None = None) -> int:
     args.tristim = not args.no_tristim and tristim_available()
     if not args.tristim:
         print("tristim: not run" if args.no_tristim else "tristim: not available", file=sys.stderr)
-    with tempfile.TemporaryDirectory(prefix="calibration-compare-") as work:
-        rows = collect(args, Path(work))
-    seconds = time.perf_counter() - START
+    if args.from_json:
+        raw = json.loads(args.from_json.read_text())
+        rows, seconds, args.fake_errors = raw["rows"], raw["seconds"], raw["fake_icc_error"]
+        args.commit = args.commit or raw.get("commit", "")
+        args.tristim = any(r["tool"] == "tristim" for r in rows)
+    else:
+        with tempfile.TemporaryDirectory(prefix="calibration-compare-") as work:
+            rows = collect(args, Path(work))
+        seconds = time.perf_counter() - START
     print(fake_table(args.fake_errors), table(rows), goals(rows), sep="\n\n")
     print(f"\n{seconds:.0f} s", file=sys.stderr)
     if args.no_docs:
@@ -432,8 +443,10 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out_root
     json_path = out / "bench" / "results" / f"calibration_compare-{dt.date.today()}.json"
     args.json_rel = json_path.relative_to(out).as_posix()
-    raw = {"seconds": round(seconds, 1), "fake_icc_error": args.fake_errors, "rows": rows}
-    json_path.write_text(json.dumps(raw, indent=1))
+    raw = {"seconds": round(seconds, 1), "commit": args.commit, "fake_icc_error": args.fake_errors,
+           "rows": rows}  # fmt: skip
+    if not args.from_json:
+        json_path.write_text(json.dumps(raw, indent=1))
     chart(rows, out / CHART.relative_to(ROOT))
     write_section(section(rows, seconds, args), out / DOC.relative_to(ROOT))
     return 0
