@@ -1,4 +1,9 @@
-"""A resumed run is the run that began: its options come back from the journal."""
+"""A resumed run is the run that began: its options come back from the journal.
+
+The runs that stop (interrupted, unplugged, killed, failing to write) are children; the
+runs that follow a hint run in this process (tests.helpers.run_calib_in_process), except
+the second run on a journal in use, which must be another process.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from profiles.icc import read_profile
-from tests.helpers import run_calib
+from tests.helpers import run_calib, run_calib_in_process
 
 FAST = ("--patches", "8", "--verify", "4", "--settle", "0.1", "--no-calibration")
 
@@ -33,7 +38,7 @@ def test_the_resume_hint_resumes_into_exactly_the_run_that_began(tmp_path: Path,
         tmp_path, "--icc-version", "4", "--model", "matrix-gamma", "--vs", "srgb,rec2020",
         "--description", "bench left", kind=kind,
     )  # fmt: skip
-    result = run_calib(*hint, "--json", cwd=tmp_path)
+    result = run_calib_in_process(*hint, "--json", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["model_requested"] == report["model"] == "matrix-gamma"
@@ -49,12 +54,12 @@ def test_an_option_that_conflicts_with_the_journal_names_both_values(tmp_path: P
         (("--model", "lut"), "--model matrix-gamma, but the command line says --model lut"),
         (("--display", "ips"), "--display wide, but the command line says --display ips"),
     ]:
-        result = run_calib(*hint, *extra, cwd=tmp_path)
+        result = run_calib_in_process(*hint, *extra, cwd=tmp_path)
         assert result.returncode == 1
         lines = result.stderr.strip().splitlines()
         assert len(lines) == 1 and message in lines[0] and "h.journal.ti3" in lines[0]
     # The same value again is no conflict.
-    result = run_calib(*hint, "--model", "matrix-gamma", "--json", cwd=tmp_path)
+    result = run_calib_in_process(*hint, "--model", "matrix-gamma", "--json", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["model"] == "matrix-gamma"
 
@@ -67,7 +72,7 @@ def test_a_failure_after_the_measurement_says_how_to_finish_and_the_hint_does(
     read-only folder fail the same way): the journal holds every reading by then, and
     ``--resume`` of it fits and writes without opening a device or measuring again."""
     (tmp_path / "h.ti3").mkdir()
-    plan = ("--accuracy", "0.5", "--verify", "4") if adaptive else FAST
+    plan = ("--accuracy", "0.5", "--verify", "4", "--no-calibration") if adaptive else FAST
     result = run_calib("calibrate", "-o", "h.icc", "--settle", "0.1", *plan, cwd=tmp_path)
     assert result.returncode == 1
     errors = [line for line in result.stderr.splitlines() if line.startswith("calib: error:")]
@@ -77,11 +82,12 @@ def test_a_failure_after_the_measurement_says_how_to_finish_and_the_hint_does(
     assert hint and "every reading is in h.journal.ti3" in errors[0]
     assert not (tmp_path / "h.icc").exists()
     (tmp_path / "h.ti3").rmdir()
-    finished = run_calib(*shlex.split(hint.group(1)), "--json", "--meter", "k10", cwd=tmp_path)
+    finish = shlex.split(hint.group(1))
+    finished = run_calib_in_process(*finish, "--json", "--meter", "k10", cwd=tmp_path)
     assert finished.returncode == 1 and "--meter sim, but the command line says --meter k10" in (
         finished.stderr
     )  # the journal's devices are kept, and nothing is opened: no port is asked for
-    finished = run_calib(*shlex.split(hint.group(1)), "--json", cwd=tmp_path)
+    finished = run_calib_in_process(*finish, "--json", cwd=tmp_path)
     assert finished.returncode == 0, finished.stderr
     report = json.loads(finished.stdout)
     assert report["patches"]["measured"] == 0 and report["patches"]["from_journal"] > 0
@@ -105,7 +111,7 @@ def test_a_run_killed_at_any_reading_resumes_with_no_reading_lost_or_doubled(
     assert killed.returncode == -9
     before = read_ti3(tmp_path / "k.journal.ti3", allow_incomplete=True)
     assert len(before.sample_ids) == killed_after
-    resumed = run_calib(
+    resumed = run_calib_in_process(
         "calibrate", "--resume", "k.journal.ti3", "-o", "k.icc", "--json", cwd=tmp_path
     )
     assert resumed.returncode == 0, resumed.stderr
