@@ -118,3 +118,11 @@ def test_cal_file_scores_as_its_curves(tmp_path) -> None:
     assert from_file.tone_delta_E_mean == pytest.approx(direct.tone_delta_E_mean, abs=1e-6)
     assert from_file.to_dict()["levels_kept"] == direct.levels_kept
     assert "tone_delta_E" not in from_file.to_dict()
+
+
+def test_the_scorer_examples() -> None:
+    import doctest
+
+    import bench.calibration_score
+
+    assert doctest.testmod(bench.calibration_score).failed == 0
