@@ -1,4 +1,8 @@
-"""`calib calibrate` end to end on the simulated display, with journal and resume."""
+"""`calib calibrate` end to end on the simulated display, with journal and resume.
+
+The JSON report, the progress bar and the interrupted runs run the command as a child
+process; the other runs test its behaviour in this process (run_calib_in_process).
+"""
 
 from __future__ import annotations
 
@@ -13,7 +17,7 @@ from calib.calibrate import run_calibration
 from calib.specs import run_specs
 from drivers.sim import SimulatedDisplay, make_simulation
 from profiles.argyll import read_ti3
-from tests.helpers import run_calib
+from tests.helpers import run_calib, run_calib_in_process
 
 
 def test_calibrate_json_writes_profile_measurements_and_report(tmp_path):
@@ -34,7 +38,7 @@ def test_calibrate_json_writes_profile_measurements_and_report(tmp_path):
 
 
 def test_calibrate_text_report(tmp_path):
-    result = run_calib("calibrate", "-o", "d.icc", "--display", "wide", cwd=tmp_path)
+    result = run_calib_in_process("calibrate", "-o", "d.icc", "--display", "wide", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     for text in ("Model", "White", "Black", "held out", "sRGB", "d.icc"):
         assert text in result.stdout
@@ -111,7 +115,7 @@ def test_interrupted_run_resumes_without_remeasuring(tmp_path, kind):
     if kind == "interrupt":
         assert "--resume" in result.stderr and str(journal.name) in result.stderr
 
-    resumed = run_calib(
+    resumed = run_calib_in_process(
         "calibrate", "--resume", str(journal), "-o", "r.icc", "--json", cwd=tmp_path
     )
     assert resumed.returncode == 0, resumed.stderr
@@ -128,7 +132,7 @@ def test_interrupted_run_resumes_without_remeasuring(tmp_path, kind):
 def test_resume_from_a_file_that_is_not_a_journal(tmp_path):
     bogus = tmp_path / "bogus.ti3"
     bogus.write_text("this is not CGATS\n")
-    result = run_calib("calibrate", "--resume", str(bogus), "-o", "x.icc", cwd=tmp_path)
+    result = run_calib_in_process("calibrate", "--resume", str(bogus), "-o", "x.icc", cwd=tmp_path)
     assert result.returncode != 0
     assert "Traceback" not in result.stderr
     assert "bogus.ti3" in result.stderr
@@ -167,13 +171,16 @@ def test_progress_bar_on_a_terminal_and_quiet_otherwise(tmp_path):
 
 
 def test_a_second_run_replaces_a_finished_journal_but_not_an_interrupted_one(tmp_path):
-    assert run_calib("calibrate", "-o", "a.icc", "--patches", "8", cwd=tmp_path).returncode == 0
-    again = run_calib("calibrate", "-o", "a.icc", "--patches", "8", cwd=tmp_path)
+    first = run_calib_in_process("calibrate", "-o", "a.icc", "--patches", "8", cwd=tmp_path)
+    assert first.returncode == 0
+    again = run_calib_in_process("calibrate", "-o", "a.icc", "--patches", "8", cwd=tmp_path)
     assert again.returncode == 0, again.stderr
 
-    stopped = run_calib("calibrate", "-o", "b.icc", "--sim-stop-after", "5", cwd=tmp_path)
+    stopped = run_calib_in_process(
+        "calibrate", "-o", "b.icc", "--sim-stop-after", "5", cwd=tmp_path
+    )
     assert stopped.returncode != 0
-    fresh = run_calib("calibrate", "-o", "b.icc", cwd=tmp_path)
+    fresh = run_calib_in_process("calibrate", "-o", "b.icc", cwd=tmp_path)
     assert fresh.returncode != 0
     assert "Traceback" not in fresh.stderr
     assert "interrupted run" in fresh.stderr and "--resume" in fresh.stderr
