@@ -1,7 +1,7 @@
 """`calib calibrate` end to end on the simulated display, with journal and resume.
 
-The JSON report, the progress bar and the interrupted runs run the command as a child
-process; the other runs test its behaviour in this process (run_calib_in_process).
+The JSON report, the progress bar on a terminal and the interrupted runs run the command
+as a child process; the other runs test its behaviour in this process (run_calib_in_process).
 """
 
 from __future__ import annotations
@@ -164,7 +164,7 @@ def test_progress_bar_on_a_terminal_and_quiet_otherwise(tmp_path):
     assert process.wait(timeout=120) == 0
     assert b"Measuring" in b"".join(chunks)
 
-    quiet = run_calib("calibrate", "-o", "q.icc", "--patches", "8", cwd=tmp_path)
+    quiet = run_calib_in_process("calibrate", "-o", "q.icc", "--patches", "8", cwd=tmp_path)
     assert quiet.returncode == 0
     assert "Measuring" not in quiet.stdout + quiet.stderr
     assert quiet.stderr == ""
