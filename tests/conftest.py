@@ -22,27 +22,33 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 #: Test files whose tests take longest (whole calibrations, a fresh venv, referee tools),
-#: slowest first: they are scheduled before all others. Measured with ``--durations``; a
-#: file not named here keeps its collection order after these.
+#: scheduled before all others: first those whose tests share a module fixture (one worker
+#: runs each such group: a fresh venv, ArgyllCMS's gamuts, the fuzz corpus, colprof), then
+#: the rest by their total time, as ``--durations=0`` under xdist measured them. A file not
+#: named here keeps its collection order after these.
 SLOW_FIRST = (
     "tests/test_plain_install.py",
-    "tests/calib/test_resume.py",
-    "tests/calib/test_generators_e2e.py",
     "tests/calib/test_gamut_argyll.py",
     "tests/fuzz/test_fuzz.py",
     "tests/calib/test_profile_referees.py",
+    "tests/calib/test_resume.py",
     "tests/calib/test_calibrate.py",
-    "tests/calib/test_model_stability.py",
-    "tests/calib/test_gamut_cli.py",
+    "tests/calib/test_generators_e2e.py",
     "tests/calib/test_adaptive.py",
+    "tests/calib/test_model_stability.py",
+    "tests/calib/test_calibration.py",
+    "tests/calib/test_gamut.py",
     "tests/calib/test_lut_model.py",
     "tests/calib/test_gamut_hostile.py",
-    "tests/calib/test_tradeoff.py",
-    "tests/calib/test_model.py",
-    "tests/calib/test_gamut.py",
-    "tests/calib/test_cli_bad_input.py",
+    "tests/calib/test_gamut_cli.py",
     "tests/drivers/test_window.py",
-    "tests/calib/test_latency.py",
+    "tests/calib/test_tradeoff.py",
+    "tests/calib/test_cli_bad_input.py",
+    "tests/calib/test_calibrate_real_drivers.py",
+    "tests/drivers/test_k10_pty.py",
+    "tests/calib/test_cli_sim.py",
+    "tests/drivers/test_specbos_pty.py",
+    "tests/drivers/test_cr_pty.py",
 )
 
 
