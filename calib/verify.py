@@ -31,12 +31,15 @@ __all__ = [
     "fit_delta_E",
     "model_delta_E",
     "select_model",
+    "simplest_not_worse",
 ]
 
-#: A candidate within this much mean ΔE2000 of the best (or this fraction of it)
-#: counts as good enough; the simplest such candidate is chosen.
-AUTO_TOLERANCE_DE = 0.05
-AUTO_TOLERANCE_FRACTION = 0.10
+#: The one-standard-error rule of the choice: a simpler candidate is kept unless its
+#: mean held-out ΔE2000 exceeds the best's by more than this many standard errors of the
+#: paired per-patch difference (both scored on the same held-out patches) ...
+AUTO_STANDARD_ERRORS = 1.0
+#: ... and by more than this much ΔE2000, a difference nobody sees.
+AUTO_FLOOR_DE = 0.01
 
 #: With fewer patches than this to score (besides white, black and the primaries), the
 #: cross-validated errors cannot rank the models: on a 16-patch targen chart of ``ips``
@@ -207,6 +210,38 @@ def _one_curve_is_enough(
     return shared_wins, why
 
 
+def simplest_not_worse(
+    heldout: dict[str, NDArray[np.float64]], *, folds: int = 5
+) -> tuple[str, str]:
+    """Return the simplest candidate not measurably worse than the best, and why.
+
+    ``heldout`` maps each candidate, simplest first, to its held-out ΔE2000 on the same
+    patches. A candidate is measurably worse when its per-patch excess over the best
+    (lowest mean) has a mean above both :data:`AUTO_STANDARD_ERRORS` standard errors
+    of that mean and :data:`AUTO_FLOOR_DE`: the one-standard-error rule on a paired
+    comparison, so the margin shrinks as the chart grows and the noise falls.
+    """
+    means = {name: float(np.nanmean(errors)) for name, errors in heldout.items()}
+    best_name = min(means, key=means.__getitem__)
+    best = heldout[best_name]
+    for name, errors in heldout.items():
+        excess = errors - best
+        excess = excess[np.isfinite(excess)]
+        count = len(excess)
+        mean = float(excess.mean()) if count else 0.0
+        se = float(excess.std(ddof=1) / np.sqrt(count)) if count > 1 else float("inf")
+        margin = max(AUTO_STANDARD_ERRORS * se, AUTO_FLOOR_DE)
+        if name == best_name or mean <= margin:
+            break
+    if name == best_name:
+        return name, f"lowest {folds}-fold cross-validated mean ΔE2000 ({means[name]:.3f})"
+    return name, (
+        f"simplest model not measurably worse than the best ({best_name}, "
+        f"{means[best_name]:.3f}): {means[name]:.3f}, {mean:+.3f} ± {se:.3f} ΔE2000 per "
+        f"patch on the same {count} held-out patches"
+    )
+
+
 def select_model(
     RGB: ArrayLike,
     XYZ_cd_m2: ArrayLike,
@@ -216,10 +251,11 @@ def select_model(
     seed: int = 0,
     white_XYZ_cd_m2: ArrayLike | None = None,
 ) -> ModelChoice:
-    """Cross-validate each candidate; choose the simplest one close to the best.
+    """Cross-validate each candidate; choose the simplest one not measurably worse.
 
-    "Close" is within ``max(AUTO_TOLERANCE_DE, AUTO_TOLERANCE_FRACTION × best)``
-    of the best mean held-out ΔE2000. Candidates are tried simplest first.
+    Every candidate is scored on the same held-out patches (the same folds), and
+    :func:`simplest_not_worse` compares them patch by patch. Candidates are tried
+    simplest first.
     """
     RGB = np.asarray(RGB, dtype=float)
     XYZ_cd_m2 = np.asarray(XYZ_cd_m2, dtype=float)
@@ -262,17 +298,7 @@ def select_model(
                 f"their errors cannot rank the models, so auto takes {fallback}, {why}"
             )
             return ModelChoice(fallback, stats, reason, heldout)
-    best_name = min(stats, key=lambda n: stats[n]["mean"])
-    best = stats[best_name]["mean"]
-    tolerance = max(AUTO_TOLERANCE_DE, AUTO_TOLERANCE_FRACTION * best)
-    chosen = next(n for n in names if stats[n]["mean"] <= best + tolerance)
-    if chosen == best_name:
-        reason = f"lowest {folds}-fold cross-validated mean ΔE2000 ({best:.3f})"
-    else:
-        reason = (
-            f"simplest model within {tolerance:.3f} ΔE2000 of the best "
-            f"({best_name}, {best:.3f}): {stats[chosen]['mean']:.3f}"
-        )
+    chosen, reason = simplest_not_worse({n: heldout[n] for n in names}, folds=folds)
     if unavailable:
         reason += "; not tried: " + "; ".join(f"{n} ({why})" for n, why in unavailable.items())
     return ModelChoice(chosen, stats, reason, heldout)

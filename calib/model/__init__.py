@@ -40,7 +40,9 @@ __all__ = [
 DISPLAY_MODEL_METHODS: dict[str, str] = {
     "matrix-gamma": "calib.model.matrix:fit_matrix_gamma",
     "matrix-gog-shared": "calib.model.matrix:fit_matrix_gog_shared",
+    "matrix-para-shared": "calib.model.matrix:fit_matrix_para_shared",
     "matrix-gog": "calib.model.matrix:fit_matrix_gog",
+    "matrix-para": "calib.model.matrix:fit_matrix_para",
     "matrix-shaper": "calib.model.matrix:fit_matrix_shaper",
     "lut": "calib.model.lut:fit_lut",
 }

@@ -20,9 +20,11 @@ if TYPE_CHECKING:
 
 __all__ = [
     "GOGCurve",
+    "LinearToeCurve",
     "PowerCurve",
     "ShaperCurve",
     "ToneCurve",
+    "linear_toe_drive",
     "shaper_knots",
 ]
 
@@ -94,6 +96,66 @@ class GOGCurve:
         )
 
 
+def linear_toe_drive(
+    x: NDArray[np.float64], gain: ArrayLike, gamma: ArrayLike, toe: ArrayLike
+) -> NDArray[np.float64]:
+    """Return (a·x + 1 − a)^γ for x ≥ d, else s·x with s = (a·d + 1 − a)^γ / d.
+
+    The IEC 61966-2-1 (sRGB) shape: a power segment through (1, 1) and a straight
+    line from the origin meeting it at the toe d, so the curve is continuous. ``gain``
+    a, ``gamma`` γ and ``toe`` d broadcast against ``x`` (per channel on (N, 3)).
+    """
+    a = np.asarray(gain, dtype=float)
+    d = np.asarray(toe, dtype=float)
+    base = np.maximum(a * x + 1.0 - a, 0.0) ** gamma
+    slope = np.maximum(a * d + 1.0 - a, 0.0) ** gamma / d
+    return np.where(x >= d, base, slope * x)
+
+
+@dataclass(frozen=True)
+class LinearToeCurve:
+    """A power segment with a linear toe (IEC 61966-2-1 shape), plus a black share c.
+
+    T(x) = c + (1 − c)·T₀(x), T₀ of :func:`linear_toe_drive`. sRGB is ``gain`` 1/1.055,
+    ``gamma`` 2.4, ``toe`` 0.04045 and c = 0. Exactly an ICC ``para`` type 3 (c = 0)
+    or 4.
+    """
+
+    gain: float
+    gamma: float
+    toe: float
+    black_share: float = 0.0
+
+    @property
+    def toe_slope(self) -> float:
+        """Get the slope s of the linear segment (of T₀)."""
+        base = max(self.gain * self.toe + 1.0 - self.gain, 0.0)
+        return float(base**self.gamma / self.toe)
+
+    def evaluate(self, x: ArrayLike) -> NDArray[np.float64]:
+        c = self.black_share
+        return c + (1.0 - c) * linear_toe_drive(_clip_unit(x), self.gain, self.gamma, self.toe)
+
+    def to_icc(self) -> ParametricCurve:
+        """Return the equivalent ICC ``para`` (type 3 without a black share, else 4)."""
+        from profiles.icc.curves import ParametricCurve
+
+        c = self.black_share
+        scale = (1.0 - c) ** (1.0 / self.gamma)
+        a = self.gain * scale
+        b = (1.0 - self.gain) * scale
+        slope = self.toe_slope * (1.0 - c)
+        if c == 0.0:
+            return ParametricCurve(3, (self.gamma, a, b, slope, self.toe))
+        return ParametricCurve(4, (self.gamma, a, b, slope, self.toe, c, c))
+
+    def describe(self) -> str:
+        return (
+            f"power γ {self.gamma:.3f} with a linear toe below {self.toe:.4f} "
+            f"(gain {self.gain:.4f}), black share {self.black_share:.2e}"
+        )
+
+
 def shaper_knots(count: int = 12, power: float = 1.7) -> tuple[float, ...]:
     """Return knot positions x_1 … x_K = 1, denser toward black."""
     return tuple(float((k / count) ** power) for k in range(1, count + 1))
@@ -150,4 +212,4 @@ class ShaperCurve:
 
 
 #: Any of the tone curves a matrix model holds, one per channel.
-ToneCurve = PowerCurve | GOGCurve | ShaperCurve
+ToneCurve = PowerCurve | GOGCurve | LinearToeCurve | ShaperCurve

@@ -24,7 +24,13 @@ from calib.colorimetry import XYZ_to_Lab_fast, XYZ_to_Lab_relative
 from calib.errors import CalibError, FitWarning
 from calib.model.base import PredictedWhiteBlack
 from calib.model.curves import ToneCurve
-from calib.model.matrix_families import Family, gamma_family, gog_family, shaper_family
+from calib.model.matrix_families import (
+    Family,
+    gamma_family,
+    gog_family,
+    para_family,
+    shaper_family,
+)
 from calib.model.readings import finite_readings, reference_white
 
 if TYPE_CHECKING:
@@ -37,6 +43,8 @@ __all__ = [
     "fit_matrix_gamma",
     "fit_matrix_gog",
     "fit_matrix_gog_shared",
+    "fit_matrix_para",
+    "fit_matrix_para_shared",
     "fit_matrix_shaper",
     "interaction_terms",
     "reference_white",
@@ -340,6 +348,28 @@ def fit_matrix_gog_shared(
     channel keeps its own black share. See :func:`fit_matrix_gamma`.
     """
     return _fit(gog_family(shared=True), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+
+
+def fit_matrix_para(
+    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+) -> MatrixDisplayModel:
+    """Fit a matrix with per-channel power curves with a linear toe (ICC ``para``).
+
+    The IEC 61966-2-1 (sRGB) shape: (a·x + 1 − a)^γ above a toe d, a straight line
+    from black below it (see :func:`fit_matrix_gamma`).
+    """
+    return _fit(para_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+
+
+def fit_matrix_para_shared(
+    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+) -> MatrixDisplayModel:
+    """Fit a matrix with one power curve with a linear toe shared by the three channels.
+
+    Three curve parameters (gain, gamma, toe) for panels calibrated to sRGB; each channel
+    keeps its own black share. See :func:`fit_matrix_para`.
+    """
+    return _fit(para_family(shared=True), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
 
 
 def fit_matrix_shaper(

@@ -13,9 +13,25 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.model.curves import GOGCurve, PowerCurve, ShaperCurve, ToneCurve, shaper_knots
+from calib.model.curves import (
+    GOGCurve,
+    LinearToeCurve,
+    PowerCurve,
+    ShaperCurve,
+    ToneCurve,
+    linear_toe_drive,
+    shaper_knots,
+)
 
-__all__ = ["GOG_GAIN_PRIOR", "Family", "gamma_family", "gog_family", "shaper_family"]
+__all__ = [
+    "GOG_GAIN_PRIOR",
+    "TOE_PRIOR",
+    "Family",
+    "gamma_family",
+    "gog_family",
+    "para_family",
+    "shaper_family",
+]
 
 Vector = NDArray[np.float64]
 #: ``drive(RGB (N, 3), black shares (3,), curve parameters)`` → linear drives (N, 3).
@@ -87,6 +103,57 @@ def gog_family(*, shared: bool = False) -> Family:
         lambda: np.tile([1.0, 2.2], pairs),
         np.tile([0.5, 0.3], pairs),
         np.tile([2.0, 6.0], pairs),
+        drive,
+        curves,
+        penalty,
+        penalty_grows_with_data=False,
+    )
+
+
+#: Pull of the linear toe's end d toward the point where the line meets the power
+#: segment tangentially, d* = (1 − a) / (a·(γ − 1)) (sRGB: 0.0393 against its 0.04045),
+#: per unit of d, not growing with the data: a chart with no patch below the toe cannot
+#: place it, and then the smooth join is the likeliest.
+TOE_PRIOR = 30.0
+#: Bounds of the toe's end d, normalised code value.
+TOE_BOUNDS = (1e-3, 0.25)
+
+
+def tangent_toe(gain: Vector, gamma: Vector) -> Vector:
+    """Return d* where a line from the origin touches (a·x + 1 − a)^γ, clipped to the bounds."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = (1.0 - gain) / (gain * (gamma - 1.0))
+    return np.clip(np.nan_to_num(d, nan=TOE_BOUNDS[0], posinf=TOE_BOUNDS[1]), *TOE_BOUNDS)
+
+
+def para_family(*, shared: bool = False) -> Family:
+    """Return per-channel (gain, gamma, toe) power curves with a linear toe, or one for all.
+
+    The IEC 61966-2-1 shape (:class:`~calib.model.curves.LinearToeCurve`), written as an
+    ICC ``para`` type 3 or 4; sRGB-calibrated panels follow it exactly.
+    """
+    sets = 1 if shared else 3
+
+    def per_channel(p: Vector) -> Vector:
+        return np.tile(p, 3) if shared else p
+
+    def drive(RGB: Vector, c: Vector, p: Vector) -> Vector:
+        q = per_channel(p)
+        return c + (1.0 - c) * linear_toe_drive(RGB, q[0::3], q[1::3], q[2::3])
+
+    def curves(c: Vector, p: Vector) -> tuple[ToneCurve, ...]:
+        q = per_channel(p).reshape(3, 3)
+        return tuple(LinearToeCurve(*(float(v) for v in q[i]), float(c[i])) for i in range(3))
+
+    def penalty(p: Vector) -> Vector:
+        return TOE_PRIOR * (p[2::3] - tangent_toe(p[0::3], p[1::3]))
+
+    return Family(
+        "matrix-para-shared" if shared else "matrix-para",
+        3 * sets,
+        lambda: np.tile([0.95, 2.3, 0.04], sets),
+        np.tile([0.5, 0.3, TOE_BOUNDS[0]], sets),
+        np.tile([1.0, 6.0, TOE_BOUNDS[1]], sets),
         drive,
         curves,
         penalty,
