@@ -1,0 +1,300 @@
+"""Build a video 3-D LUT from a display profile: source code values to display RGB.
+
+Per grid point, all points at once: the source code value (full or video range) →
+linear light by the tone curve (with the display's black from the profile) → the
+source's XYZ (its primaries and white) → the display's PCS (relative: the source white
+on the display white; ``--white source`` or absolute: the source white's own
+chromaticity, scaled under the display's white or not) → gamut mapping in Oklab
+(:mod:`calib.lut3d.gamut_map`) → display RGB by the profile's inverse
+(:class:`~calib.verification.expected.ProfileColour`) → optionally through the profile's
+``vcgt`` → the LUT entry (full or video range).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from calib.errors import CalibError
+from calib.lut3d.gamut_map import (
+    GAMUT_METHODS,
+    Inside,
+    PCS_to_Oklab,
+    linear_range_boundary,
+    map_gamut,
+    surface_table_boundary,
+)
+from calib.lut3d.spaces import SourceSpace, adaptation_to_PCS, from_range, parse_source, to_range
+from calib.lut3d.tone import DisplayTone, Tone, decode, parse_lut_tone
+from calib.verification.expected import ProfileColour
+
+__all__ = ["INTENTS", "LUT3DBuild", "LUT3DSpec", "WHITES", "build_lut3d", "grid_RGB"]
+
+INTENTS = ("relative", "absolute")
+WHITES = ("native", "source")
+
+#: A colorant matrix this ill-conditioned cannot be inverted to display RGB.
+_MAX_CONDITION = 1e8
+
+#: Grey steps of the display's own tone response (``--tone native``).
+_GREY_STEPS = 1024
+
+
+@dataclass(frozen=True)
+class LUT3DSpec:
+    """What ``calib lut3d`` is asked for (see the command's options).
+
+    ``tone`` None is ``bt1886`` for a named source and the file's own curves for a
+    profile source; ``output_range`` None is the input range; ``apply_vcgt`` None applies
+    the profile's ``vcgt`` when it has one that is not the identity.
+    """
+
+    profile_path: Path
+    source: str = "rec709"
+    tone: str | None = None
+    white: str = "native"
+    intent: str = "relative"
+    gamut: str = "clip"
+    size: int = 33
+    input_range: str = "full"
+    output_range: str | None = None
+    apply_vcgt: bool | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class LUT3DBuild:
+    """A built LUT: its table and what the command reports of it."""
+
+    table: NDArray[np.float64]
+    out_of_gamut: NDArray[np.bool_]
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def out_of_gamut_share(self) -> float:
+        """Get the share of grid points whose colour the display cannot show."""
+        return float(np.mean(self.out_of_gamut))
+
+
+def grid_RGB(size: int) -> NDArray[np.float64]:
+    """Return the LUT grid's input RGB, (size³, 3), red slowest (``table[r, g, b]``)."""
+    axis = np.linspace(0.0, 1.0, size)
+    R, G, B = np.meshgrid(axis, axis, axis, indexing="ij")
+    return np.stack([R, G, B], axis=-1).reshape(-1, 3)
+
+
+def _check_spec(spec: LUT3DSpec) -> None:
+    from profiles.lut3d.lut import check_size
+
+    check_size(spec.size)
+    for value, allowed, option in (
+        (spec.white, WHITES, "--white"),
+        (spec.intent, INTENTS, "--intent"),
+        (spec.gamut, GAMUT_METHODS, "--gamut"),
+    ):
+        if value not in allowed:
+            raise CalibError(f"{option} {value}: choose one of {', '.join(allowed)}")
+
+
+def _display_colour(path: Path) -> ProfileColour:
+    from profiles.icc import read_profile
+
+    if not path.exists():
+        raise CalibError(f"{path}: no such profile")
+    profile = read_profile(path)
+    if profile.colour_space != "RGB ":
+        space = profile.colour_space.strip() or "?"
+        raise CalibError(f"{path}: colour space {space!r}, not an RGB display profile")
+    colour = ProfileColour(profile, name=str(path))
+    if not colour.is_lut and np.linalg.cond(profile.colorants_D50) > _MAX_CONDITION:
+        raise CalibError(
+            f"{path}: the colorant matrix is singular and there is no A2B0 LUT: the profile "
+            "cannot be inverted to display RGB"
+        )
+    return colour
+
+
+def _linear_ends(colour: ProfileColour) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    curves = colour.profile.curves
+    low = np.array([float(np.asarray(c.evaluate(np.array([0.0])))[0]) for c in curves])
+    high = np.array([float(np.asarray(c.evaluate(np.array([1.0])))[0]) for c in curves])
+    return low, high
+
+
+def profile_boundary(colour: ProfileColour) -> Inside:
+    """Return the gamut predicate of a profile on its PCS: exact for matrix/TRC, else a table."""
+    if colour.is_lut:
+        return surface_table_boundary(colour.RGB_to_PCS)
+    low, high = _linear_ends(colour)
+    return linear_range_boundary(np.linalg.inv(colour.profile.colorants_D50), low, high)
+
+
+def _chad(colour: ProfileColour) -> NDArray[np.float64]:
+    """Return the adaptation from the profile's own white (Y = 1) to the PCS D50."""
+    chad = colour.profile.chad
+    if chad is not None:
+        return np.asarray(chad, dtype=np.float64)
+    return adaptation_to_PCS(colour.white_XYZ())
+
+
+def _display_tone(colour: ProfileColour) -> DisplayTone:
+    black_Y = float(colour.RGB_to_PCS(np.zeros(3))[1])
+    grey = np.linspace(0.0, 1.0, _GREY_STEPS)
+    grey_Y = np.maximum.accumulate(colour.RGB_to_PCS(np.repeat(grey[:, None], 3, axis=1))[:, 1])
+
+    def native(V: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.interp(V, grey, grey_Y)
+
+    return DisplayTone(min(max(black_Y, 0.0), 0.5), colour.profile.luminance_cd_m2, native)
+
+
+@dataclass(frozen=True, eq=False)
+class _Source:
+    """The source side: code values to source XYZ, its gamut there, its white."""
+
+    to_XYZ: Callable[[NDArray[np.float64]], NDArray[np.float64]]
+    inside: Inside
+    white_XYZ: NDArray[np.float64]
+    to_PCS_relative: NDArray[np.float64]
+    label: str
+
+
+def _source_side(space: SourceSpace, tone: Tone | None, display: DisplayTone) -> _Source:
+    """Source code values → source XYZ (white Y = 1, not adapted), for a space or a profile."""
+    if space.colour is not None:
+        colour = space.colour
+        assert isinstance(colour, ProfileColour)
+        chad = _chad(colour)  # the profile's PCS is its XYZ adapted by chad
+        pcs_inside = profile_boundary(colour)
+        inverse = np.linalg.inv(chad)
+        return _Source(
+            lambda V: colour.RGB_to_PCS(V) @ inverse.T,
+            lambda XYZ: pcs_inside(XYZ @ chad.T),
+            space.white_XYZ,
+            chad,
+            "its own (profile)",
+        )
+    assert tone is not None and space.RGB_to_XYZ is not None
+    matrix = space.RGB_to_XYZ
+    ends = decode(tone, np.array([0.0, 1.0]), display)
+    return _Source(
+        lambda V: decode(tone, V, display) @ matrix.T,
+        linear_range_boundary(np.linalg.inv(matrix), ends[:1].repeat(3), ends[1:].repeat(3)),
+        space.white_XYZ,
+        adaptation_to_PCS(space.white_XYZ),
+        tone.label,
+    )
+
+
+def _white_scale(white_PCS: NDArray[np.float64], inside: Inside) -> float:
+    """Return the largest k ≤ 1 with k·white inside the display gamut (bisection)."""
+    low, high = 0.0, 1.0
+    if inside(white_PCS[None, :])[0]:
+        return 1.0
+    for _ in range(40):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if inside(middle * white_PCS[None, :])[0] else (low, middle)
+    return low
+
+
+def _source_to_display(
+    spec: LUT3DSpec, source: _Source, display: ProfileColour, display_inside: Inside
+) -> tuple[NDArray[np.float64], float]:
+    """Return the matrix from source XYZ to the display PCS, and the white's scale."""
+    if spec.white == "native" and spec.intent == "relative":
+        # the source white onto the white the profile gives for RGB (1, 1, 1), not the
+        # nominal D50 its s15Fixed16 colorants miss by ~1e-4: white stays (1, 1, 1)
+        white = display.RGB_to_PCS(np.ones(3))
+        correction = np.diag(white / (source.to_PCS_relative @ source.white_XYZ))
+        return correction @ source.to_PCS_relative, 1.0
+    # the source white's own chromaticity: through the display's adaptation, absolute
+    matrix = _chad(display)
+    if spec.intent == "absolute":
+        return matrix, 1.0
+    scale = _white_scale(matrix @ source.white_XYZ, display_inside)
+    return scale * matrix, scale
+
+
+def _resolve_tone(spec: LUT3DSpec, space: SourceSpace) -> Tone | None:
+    if space.is_profile:
+        if spec.tone is not None:
+            raise CalibError(
+                f"--tone {spec.tone}: a profile source ({space.name}) decodes with its own "
+                "curves; leave --tone out"
+            )
+        return None
+    return parse_lut_tone(spec.tone or "bt1886")
+
+
+def _vcgt(spec: LUT3DSpec, display: ProfileColour) -> NDArray[np.float64] | None:
+    from drivers.curves import is_identity
+
+    curves = display.profile.vcgt
+    if spec.apply_vcgt is False:
+        return None
+    if curves is None:
+        if spec.apply_vcgt:
+            raise CalibError(f"--apply-vcgt: {spec.profile_path} has no vcgt tag to apply")
+        return None
+    if spec.apply_vcgt is None and is_identity(curves):
+        return None
+    return np.asarray(curves, dtype=np.float64)
+
+
+def build_lut3d(spec: LUT3DSpec, clock: Callable[[], float] = time.perf_counter) -> LUT3DBuild:
+    """Return the LUT ``spec`` asks for; raise :class:`CalibError` for bad input."""
+    started = clock()
+    _check_spec(spec)
+    display = _display_colour(Path(spec.profile_path))
+    space = parse_source(spec.source)
+    tone = _resolve_tone(spec, space)
+    facts = _display_tone(display)
+    display_inside = profile_boundary(display)
+    source = _source_side(space, tone, facts)
+    to_display, white_scale = _source_to_display(spec, source, display, display_inside)
+    vcgt = _vcgt(spec, display)
+
+    code = grid_RGB(spec.size)
+    XYZ = source.to_XYZ(from_range(code, spec.input_range)) @ to_display.T
+    inverse = np.linalg.inv(to_display)
+    ends = PCS_to_Oklab(display.RGB_to_PCS(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])))
+    mapped, outside = map_gamut(
+        XYZ,
+        display_inside,
+        spec.gamut,
+        source_inside=lambda pcs: source.inside(pcs @ inverse.T),
+        neutral_L=(float(ends[0, 0]), float(ends[1, 0])),
+    )
+    RGB, _ = display.PCS_to_RGB(mapped)
+    RGB = np.clip(RGB, 0.0, 1.0)
+    if vcgt is not None:
+        from drivers.curves import apply_curves
+
+        RGB = apply_curves(vcgt, RGB)
+    RGB = to_range(RGB, spec.output_range or spec.input_range)
+    table = RGB.reshape(spec.size, spec.size, spec.size, 3)
+    summary = {
+        "profile": str(spec.profile_path),
+        "source": space.name,
+        "tone": source.label,
+        "white": spec.white,
+        "intent": spec.intent,
+        "gamut": spec.gamut,
+        "white_scale": white_scale,
+        "input_range": spec.input_range,
+        "output_range": spec.output_range or spec.input_range,
+        "vcgt_applied": vcgt is not None,
+        "display_black_Y": facts.black_Y,
+        "display_white_cd_m2": facts.white_cd_m2,
+        "inverse": "numerical (A2B0)" if display.is_lut else "matrix/TRC",
+        "size": spec.size,
+        "entries": int(len(code)),
+        "out_of_gamut_share": float(np.mean(outside)),
+        "time_s": clock() - started,
+    }
+    return LUT3DBuild(table, outside.reshape(spec.size, spec.size, spec.size), summary)

@@ -1,0 +1,238 @@
+"""Gamut mapping of a video 3-D LUT, in Oklab, at constant lightness and hue.
+
+Colours are moved along the line from themselves to the neutral axis at their own Oklab
+lightness L and hue h (a and b scaled together, so h stays), the lightness being first
+brought into the display's black..white range where it lies outside it:
+
+* ``clip``: a colour the display cannot show goes to the display's gamut boundary on
+  that line; colours inside are untouched.
+* ``compress``: on each line, the chroma C from ``knee``·Cd to the source's boundary Cs
+  is compressed onto knee·Cd..Cd (Cd the display's boundary) by
+  f(d) = d / (1 + (d/ℓ)^p)^(1/p) with d = C − knee·Cd (slope 1 at the knee, Cs onto
+  Cd); below the knee, and wherever the display's boundary is beyond the source's,
+  colours are untouched.
+
+The boundaries are predicates on PCS XYZ (D50): exact linear-range tests for matrix/TRC
+profiles and sources, a chroma-maximum table over (L, h) built from the RGB cube's
+surface for LUT profiles. Oklab is computed from the PCS adapted to D65 (Bradford).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "COMPRESS_KNEE",
+    "GAMUT_METHODS",
+    "Inside",
+    "Oklab_to_PCS",
+    "PCS_to_Oklab",
+    "linear_range_boundary",
+    "map_gamut",
+    "surface_table_boundary",
+]
+
+#: ``--gamut`` methods.
+GAMUT_METHODS = ("clip", "compress")
+
+#: Share of the display's boundary chroma below which ``compress`` leaves colours as they are.
+COMPRESS_KNEE = 0.8
+
+#: Exponent p of the compression curve (larger: closer to a clip above the knee).
+_COMPRESS_POWER = 2.0
+
+#: Bisection steps along a line (chroma found to 2^-30 of the bracket).
+_BISECTION_STEPS = 30
+
+#: A colour this close to the neutral axis (Oklab chroma) is not moved along its line.
+_NEUTRAL_C = 1e-7
+
+#: Linear channels this far outside their range still count as inside (s15Fixed16 noise).
+_LINEAR_TOLERANCE = 1e-6
+
+#: A predicate: which PCS XYZ colours (N, 3) lie inside a gamut.
+Inside = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
+
+
+def _matrices() -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    import colour
+    from colour.models.oklab import MATRIX_1_XYZ_TO_LMS, MATRIX_2_LMS_TO_LAB
+
+    from calib.colorimetry import D50_XYZ
+
+    D65 = colour.xy_to_XYZ(colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"])
+    adapt = colour.adaptation.matrix_chromatic_adaptation_VonKries(
+        np.asarray(D50_XYZ), D65, transform="Bradford"
+    )
+    to_LMS = np.asarray(MATRIX_1_XYZ_TO_LMS @ adapt, dtype=np.float64)
+    inverse = np.asarray(np.linalg.inv(to_LMS), dtype=np.float64)
+    return to_LMS, inverse, np.asarray(MATRIX_2_LMS_TO_LAB, dtype=np.float64)
+
+
+_PCS_TO_LMS, _LMS_TO_PCS, _LMS_TO_LAB = _matrices()
+_LAB_TO_LMS = np.linalg.inv(_LMS_TO_LAB)
+
+
+def PCS_to_Oklab(XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return Oklab (L 0..1 for black..white) of PCS XYZ (..., 3), D50, white Y = 1.
+
+    >>> PCS_to_Oklab(np.array([0.9642, 1.0, 0.8249])).round(4).tolist()
+    [1.0, 0.0, -0.0]
+    """
+    return np.cbrt(XYZ @ _PCS_TO_LMS.T) @ _LMS_TO_LAB.T
+
+
+def Oklab_to_PCS(Lab: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return PCS XYZ (..., 3) of Oklab; the inverse of :func:`PCS_to_Oklab`."""
+    return ((Lab @ _LAB_TO_LMS.T) ** 3) @ _LMS_TO_PCS.T
+
+
+def linear_range_boundary(XYZ_to_linear: ArrayLike, low: ArrayLike, high: ArrayLike) -> Inside:
+    """Return the predicate of a matrix gamut: linear = M·XYZ inside [low, high] per channel."""
+    matrix = np.asarray(XYZ_to_linear, dtype=np.float64)
+    low = np.asarray(low, dtype=np.float64) - _LINEAR_TOLERANCE
+    high = np.asarray(high, dtype=np.float64) + _LINEAR_TOLERANCE
+
+    def inside(XYZ: NDArray[np.float64]) -> NDArray[np.bool_]:
+        linear = XYZ @ matrix.T
+        return np.all((linear >= low) & (linear <= high), axis=-1)
+
+    return inside
+
+
+def surface_table_boundary(
+    RGB_to_PCS: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    points_per_edge: int = 65,
+    L_bins: int = 96,
+    h_bins: int = 180,
+) -> Inside:
+    """Return an approximate gamut predicate: Oklab chroma under the surface's maximum.
+
+    The RGB cube's surface (``points_per_edge`` a side) is taken through ``RGB_to_PCS``;
+    the most chroma found in each (L, h) bin is the boundary there, interpolated
+    bilinearly (hue wraps round). Lightness outside the surface's range is outside.
+    """
+    from calib.gamut.mesh import cube_surface_mesh
+
+    RGB, _ = cube_surface_mesh(points_per_edge)
+    Lab = PCS_to_Oklab(RGB_to_PCS(RGB))
+    L_low, L_high = float(Lab[:, 0].min()), float(Lab[:, 0].max())
+    C = np.hypot(Lab[:, 1], Lab[:, 2])
+    h = np.mod(np.arctan2(Lab[:, 2], Lab[:, 1]), 2 * np.pi)
+    i = np.clip(((Lab[:, 0] - L_low) / (L_high - L_low) * L_bins).astype(int), 0, L_bins - 1)
+    j = np.clip((h / (2 * np.pi) * h_bins).astype(int), 0, h_bins - 1)
+    table = np.zeros((L_bins, h_bins))
+    np.maximum.at(table, (i, j), C)
+    for column in range(h_bins):  # bins no surface point fell in: interpolated along L
+        filled = table[:, column] > 0
+        if 0 < filled.sum() < L_bins:
+            rows = np.arange(L_bins)
+            table[:, column] = np.interp(rows, rows[filled], table[filled, column])
+    L_centres = L_low + (np.arange(L_bins) + 0.5) * (L_high - L_low) / L_bins
+
+    def inside(XYZ: NDArray[np.float64]) -> NDArray[np.bool_]:
+        lab = PCS_to_Oklab(XYZ)
+        hue = np.mod(np.arctan2(lab[..., 2], lab[..., 1]), 2 * np.pi) / (2 * np.pi) * h_bins
+        j0 = np.floor(hue - 0.5).astype(int)
+        t = hue - 0.5 - j0
+        rows = np.interp(lab[..., 0], L_centres, np.arange(L_bins, dtype=np.float64))
+        i0 = np.clip(np.floor(rows).astype(int), 0, L_bins - 2)
+        u = np.clip(rows - i0, 0.0, 1.0)
+        j0, j1 = np.mod(j0, h_bins), np.mod(j0 + 1, h_bins)
+        limit = (1 - u) * ((1 - t) * table[i0, j0] + t * table[i0, j1]) + u * (
+            (1 - t) * table[i0 + 1, j0] + t * table[i0 + 1, j1]
+        )
+        chroma = np.hypot(lab[..., 1], lab[..., 2])
+        in_L = (lab[..., 0] >= L_low - 1e-9) & (lab[..., 0] <= L_high + 1e-9)
+        return in_L & (chroma <= limit + 1e-9)
+
+    return inside
+
+
+def _largest_inside(
+    Lab: NDArray[np.float64],
+    inside: Inside,
+    low: NDArray[np.float64],
+    high: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Return, per colour, the largest chroma scale s in [low, high] with (L, s·a, s·b) inside.
+
+    Bisection (the gamuts are star-shaped about the neutral axis along these lines);
+    ``low`` is returned where even it is outside.
+    """
+    low, high = low.copy(), high.copy()
+    high_inside = inside(Oklab_to_PCS(Lab * np.stack([np.ones_like(high), high, high], -1)))
+    found = np.where(high_inside, high, low)
+    todo = ~high_inside
+    low, high = low[todo], high[todo]
+    points = Lab[todo]
+    for _ in range(_BISECTION_STEPS):
+        middle = 0.5 * (low + high)
+        ok = inside(Oklab_to_PCS(points * np.stack([np.ones_like(middle), middle, middle], -1)))
+        low = np.where(ok, middle, low)
+        high = np.where(ok, high, middle)
+    found[todo] = low
+    return found
+
+
+def _compress_chroma(
+    C: NDArray[np.float64], display_C: NDArray[np.float64], source_C: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Return the compressed chroma (see the module notes); C where nothing is compressed."""
+    knee = COMPRESS_KNEE * display_C
+    range_in = source_C - knee
+    range_out = display_C - knee
+    squeeze = (C > knee) & (range_in > range_out * (1 + 1e-9)) & (range_out > 0)
+    p = _COMPRESS_POWER
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(squeeze, range_in / np.where(squeeze, range_out, 1.0), 2.0)
+        scale = range_in / (ratio**p - 1.0) ** (1.0 / p)
+        d = np.maximum(C - knee, 0.0)
+        compressed = knee + d / (1.0 + (d / scale) ** p) ** (1.0 / p)
+    return np.where(squeeze, np.minimum(compressed, display_C), C)
+
+
+def map_gamut(
+    XYZ: NDArray[np.float64],
+    display_inside: Inside,
+    method: str,
+    *,
+    source_inside: Inside | None = None,
+    neutral_L: tuple[float, float] = (0.0, 1.0),
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Return PCS XYZ (N, 3) mapped into the display gamut, and which were outside it.
+
+    ``neutral_L`` is the Oklab lightness of the display's black and white (where the
+    lightness of an outside colour is clamped to); ``source_inside`` (``compress`` only)
+    tests the source gamut in the same PCS.
+    """
+    XYZ = np.asarray(XYZ, dtype=np.float64).reshape(-1, 3)
+    outside = ~display_inside(XYZ)
+    Lab = PCS_to_Oklab(XYZ)
+    Lab[outside, 0] = np.clip(Lab[outside, 0], *neutral_L)
+    chroma = np.hypot(Lab[:, 1], Lab[:, 2])
+    changed = outside.copy()
+    if method == "clip":
+        move = outside & (chroma > _NEUTRAL_C)
+        s = _largest_inside(Lab[move], display_inside, np.zeros(move.sum()), np.ones(move.sum()))
+        Lab[move, 1:] *= s[:, None]
+    elif method == "compress":
+        if source_inside is None:
+            raise ValueError("compress needs the source gamut")
+        move = chroma > _NEUTRAL_C
+        points = Lab[move]
+        ones = np.ones(len(points))
+        source_s = _largest_inside(points, source_inside, ones, 4.0 * ones)
+        display_s = _largest_inside(points, display_inside, 0.0 * ones, source_s)
+        C = chroma[move]
+        new_C = _compress_chroma(C, display_s * C, source_s * C)
+        Lab[move, 1:] *= (new_C / C)[:, None]
+        changed[np.flatnonzero(move)[new_C != C]] = True
+    else:
+        raise ValueError(f"unknown gamut method {method!r}: {', '.join(GAMUT_METHODS)}")
+    mapped = Oklab_to_PCS(Lab)
+    mapped[~changed] = XYZ[~changed]  # exactly as they were (no round trip through Oklab)
+    return mapped, outside
