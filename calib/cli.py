@@ -29,6 +29,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "profile": ("calib.commands.profile", "Build an ICC profile from a .ti3 measurement file."),
     "gamut": ("calib.commands.gamut", "Gamut coverage and volume of a profile against references."),
+    "lut3d": ("calib.commands.lut3d", "Make a video 3-D LUT (.cube, ...) from a display profile."),
     "tradeoff": (
         "calib.commands.tradeoff",
         "Chart accuracy against measuring time and patch count for every model.",
