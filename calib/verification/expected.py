@@ -101,7 +101,9 @@ def _Lab(XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
 def _curve_inverse(curve: Curve) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
     """Return the inverse of a non-decreasing tone curve, by a dense table."""
     x = np.concatenate([np.geomspace(1e-7, 1e-2, 2000), np.linspace(1e-2, 1.0, 20000)])
-    x = np.concatenate([[0.0], x])
+    nodes = len(getattr(curve, "values", ()))
+    # a table's own nodes too: between them it is linear, so the inverse is exact there
+    x = np.union1d(np.concatenate([[0.0], x]), np.linspace(0.0, 1.0, max(nodes, 2)))
     y = np.maximum.accumulate(curve.evaluate(x))
     keep = np.concatenate(([True], np.diff(y) > 0))
     return lambda values: np.interp(np.clip(values, 0.0, 1.0), y[keep], x[keep])
@@ -197,18 +199,12 @@ class ProfileColour:
     def _solve(self, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]) -> NDArray[np.float64]:
         """Damped, box-projected Gauss-Newton on ΔE*ab, every patch at once."""
         target = _Lab(XYZ)
-        step_h = 1e-4
         damping = np.full(len(RGB), 1e-3)
         for _ in range(_INVERSE_ITERATIONS):
             Lab = _Lab(self.RGB_to_PCS(RGB))
             error = Lab - target
             cost = np.sum(error**2, axis=1)
-            jacobian = np.empty((len(RGB), 3, 3))
-            for channel in range(3):
-                h = np.where(RGB[:, channel] > 1 - step_h, -step_h, step_h)
-                moved = RGB.copy()
-                moved[:, channel] += h
-                jacobian[:, :, channel] = (_Lab(self.RGB_to_PCS(moved)) - Lab) / h[:, None]
+            jacobian = self._jacobian(RGB, Lab)
             normal = np.einsum("nki,nkj->nij", jacobian, jacobian)
             normal += damping[:, None, None] * np.eye(3)
             gradient = np.einsum("nki,nk->ni", jacobian, error)
@@ -219,6 +215,27 @@ class ProfileColour:
             RGB = np.where(better[:, None], trial, RGB)
             damping = np.where(better, damping * 0.3, damping * 10.0)
         return RGB
+
+    def _jacobian(self, RGB: NDArray[np.float64], Lab: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return ∂Lab/∂RGB (N, 3, 3) by forward differences, inward at the cube's faces.
+
+        A step of 1e-4 first; where it lands on a flat stretch of the profile (16-bit
+        tables are flat near black: several codes give one colour), steps 10 and 100
+        times longer, so that the solver still sees which way the colour moves.
+        """
+        jacobian = np.zeros((len(RGB), 3, 3))
+        for channel in range(3):
+            flat = np.ones(len(RGB), dtype=bool)
+            for step_h in (1e-4, 1e-3, 1e-2):
+                h = np.where(RGB[flat, channel] > 1 - step_h, -step_h, step_h)
+                moved = RGB[flat].copy()
+                moved[:, channel] += h
+                column = (_Lab(self.RGB_to_PCS(moved)) - Lab[flat]) / h[:, None]
+                jacobian[flat, :, channel] = column
+                flat[flat] = ~np.any(column != 0, axis=1)
+                if not np.any(flat):
+                    break
+        return jacobian
 
 
 @dataclass(frozen=True, eq=False)
