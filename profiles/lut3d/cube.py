@@ -25,7 +25,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from profiles.lut3d.lut import LUT3D, LUT3DError
-from profiles.lut3d.text import decode_lines, is_number_token, parse_rows, parse_size
+from profiles.lut3d.text import (
+    bulk_rows,
+    check_count,
+    data_rows,
+    decode_lines,
+    is_number_token,
+    parse_rows,
+    parse_size,
+)
 
 __all__ = ["CUBE_DECIMALS", "format_cube", "parse_cube"]
 
@@ -126,44 +134,31 @@ class _Header:
 def parse_cube(data: bytes, path: str) -> LUT3D:
     """Return the table of the ``.cube`` file ``path`` whose content is ``data``."""
     header = _Header(path)
-    rows: list[str] = []
-    lines: list[int] = []
-    for number, raw in enumerate(decode_lines(data, path), start=1):
+    lines = decode_lines(data, path)
+    start = len(lines)
+    for number, raw in enumerate(lines, start=1):
         text = raw.strip()
         if not text:
             continue
         if text.startswith("#"):
-            if not rows:
-                header.comments.append(text[1:].strip())
-            continue
-        if is_number_token(text):
-            if header.size is None:
-                raise LUT3DError("table data before LUT_3D_SIZE", path=path, line=number)
-            rows.append(text)
-            lines.append(number)
-        elif rows:
-            name = text.split()[0]
-            raise LUT3DError(f"keyword {name!r} after the table data", path=path, line=number)
+            header.comments.append(text[1:].strip())
+        elif is_number_token(text):
+            start = number - 1
+            break
         else:
             header.keyword(text, number)
-    return _table(header, rows, lines, data.count(b"\n") + 1)
-
-
-def _table(header: _Header, rows: list[str], lines: list[int], last_line: int) -> LUT3D:
-    """Check the entry count, convert the rows and build the :class:`LUT3D`."""
-    path = header.path
     if header.size is None:
-        raise LUT3DError("no LUT_3D_SIZE line (not a 3-D .cube file)", path=path, line=last_line)
+        if start < len(lines):
+            raise LUT3DError("table data before LUT_3D_SIZE", path=path, line=start + 1)
+        raise LUT3DError("no LUT_3D_SIZE line (not a 3-D .cube file)", path=path, line=len(lines))
     size = header.size
-    expected = size**3
-    where = f"LUT_3D_SIZE {size} on line {header.seen['LUT_3D_SIZE']}"
-    if len(rows) < expected:
-        reason = f"the table ends after {len(rows)} of the {expected} entries ({where})"
-        raise LUT3DError(reason, path=path, line=lines[-1] if lines else last_line)
-    if len(rows) > expected:
-        reason = f"entry {expected + 1}: more than the {expected} entries ({where})"
-        raise LUT3DError(reason, path=path, line=lines[expected])
-    values = parse_rows(rows, lines, path)
+    values = bulk_rows(lines[start:], 3, size**3)
+    if values is None:
+        rows, numbers = data_rows(lines, start, path)
+        where = f"LUT_3D_SIZE {size} on line {header.seen['LUT_3D_SIZE']}"
+        check_count(rows, numbers, size**3, where, path, len(lines))
+        values = parse_rows(rows, numbers, path)
+    # Red fastest: the rows are [b, g, r] in C order.
     table = values.reshape(size, size, size, 3).transpose(2, 1, 0, 3)
     try:
         return LUT3D(

@@ -9,7 +9,9 @@ from pathlib import Path
 
 from profiles.atomic import write_atomic
 from profiles.lut3d.cube import format_cube, parse_cube
+from profiles.lut3d.eecolor import EECOLOR_SIZES, format_eecolor, parse_eecolor
 from profiles.lut3d.lut import LUT3D, LUT3DError
+from profiles.lut3d.threedl import THREEDL_BITS, THREEDL_SIZES, format_3dl, parse_3dl
 
 __all__ = ["LUT_FORMATS", "LUTFormat", "format_for", "read_lut3d", "write_lut3d"]
 
@@ -59,6 +61,26 @@ LUT_FORMATS: dict[str, LUTFormat] = {
         default_bits=None,
         format=format_cube,
         parse=parse_cube,
+    ),
+    "3dl": LUTFormat(
+        name="3dl",
+        description="Autodesk Lustre / Flame .3dl (integers, blue fastest)",
+        extensions=(".3dl",),
+        sizes=THREEDL_SIZES,
+        bit_depths=THREEDL_BITS,
+        default_bits=THREEDL_BITS[0],
+        format=format_3dl,
+        parse=parse_3dl,
+    ),
+    "eecolor": LUTFormat(
+        name="eecolor",
+        description="eeColor LUT box .txt (65-point grid, floats)",
+        extensions=(".txt",),
+        sizes=EECOLOR_SIZES,
+        bit_depths=(),
+        default_bits=None,
+        format=format_eecolor,
+        parse=parse_eecolor,
     ),
 }
 
