@@ -172,10 +172,14 @@ def _source_side(space: SourceSpace, tone: Tone | None, display: DisplayTone) ->
         chad = _chad(colour)  # the profile's PCS is its XYZ adapted by chad
         pcs_inside = profile_boundary(colour)
         inverse = np.linalg.inv(chad)
+
+        def to_XYZ(V: NDArray[np.float64]) -> NDArray[np.float64]:
+            return colour.RGB_to_PCS(V) @ inverse.T
+
         return _Source(
-            lambda V: colour.RGB_to_PCS(V) @ inverse.T,
+            to_XYZ,
             lambda XYZ: pcs_inside(XYZ @ chad.T),
-            space.white_XYZ,
+            to_XYZ(np.ones(3)),  # the white its RGB (1, 1, 1) has, not the nominal one
             chad,
             "its own (profile)",
         )
@@ -202,15 +206,29 @@ def _white_scale(white_PCS: NDArray[np.float64], inside: Inside) -> float:
     return low
 
 
+def _white_correction(
+    white_PCS: NDArray[np.float64], display: ProfileColour
+) -> NDArray[np.float64]:
+    """Return the 3×3 that puts ``white_PCS`` (D50) on the white the profile gives RGB 1.
+
+    The s15Fixed16 colorants miss D50 by ~1e-4: corrected per channel in the display's
+    linear RGB for a matrix/TRC profile (its gamut's faces stay where they are), in XYZ
+    for a LUT profile; the source white then lands on RGB (1, 1, 1).
+    """
+    white = display.RGB_to_PCS(np.ones(3))
+    if display.is_lut:
+        return np.diag(white / white_PCS)
+    matrix = display.profile.colorants_D50
+    scale = np.linalg.solve(matrix, white) / np.linalg.solve(matrix, white_PCS)
+    return np.asarray(matrix @ np.diag(scale) @ np.linalg.inv(matrix), dtype=np.float64)
+
+
 def _source_to_display(
     spec: LUT3DSpec, source: _Source, display: ProfileColour, display_inside: Inside
 ) -> tuple[NDArray[np.float64], float]:
     """Return the matrix from source XYZ to the display PCS, and the white's scale."""
     if spec.white == "native" and spec.intent == "relative":
-        # the source white onto the white the profile gives for RGB (1, 1, 1), not the
-        # nominal D50 its s15Fixed16 colorants miss by ~1e-4: white stays (1, 1, 1)
-        white = display.RGB_to_PCS(np.ones(3))
-        correction = np.diag(white / (source.to_PCS_relative @ source.white_XYZ))
+        correction = _white_correction(source.to_PCS_relative @ source.white_XYZ, display)
         return correction @ source.to_PCS_relative, 1.0
     # the source white's own chromaticity: through the display's adaptation, absolute
     matrix = _chad(display)
@@ -269,6 +287,7 @@ def build_lut3d(spec: LUT3DSpec, clock: Callable[[], float] = time.perf_counter)
         spec.gamut,
         source_inside=lambda pcs: source.inside(pcs @ inverse.T),
         neutral_L=(float(ends[0, 0]), float(ends[1, 0])),
+        nearest=lambda pcs: display.RGB_to_PCS(display.PCS_to_RGB(pcs)[0]),
     )
     RGB, _ = display.PCS_to_RGB(mapped)
     RGB = np.clip(RGB, 0.0, 1.0)

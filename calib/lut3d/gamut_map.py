@@ -50,6 +50,12 @@ _BISECTION_STEPS = 30
 #: A colour this close to the neutral axis (Oklab chroma) is not moved along its line.
 _NEUTRAL_C = 1e-7
 
+#: An outside colour whose nearest displayable colour (the inverse's own clip, per channel)
+#: is this close to it in Oklab (about 0.5 ΔE2000) takes that colour: along a constant
+#: lightness and hue line, a colour barely outside can leave the gamut through a thin slab
+#: (the black floor of a channel near a primary) and land far away.
+NEAR_OKLAB = 0.005
+
 #: Linear channels this far outside their range still count as inside (s15Fixed16 noise).
 _LINEAR_TOLERANCE = 1e-6
 
@@ -202,21 +208,29 @@ def map_gamut(
     *,
     source_inside: Inside | None = None,
     neutral_L: tuple[float, float] = (0.0, 1.0),
+    nearest: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Return PCS XYZ (N, 3) mapped into the display gamut, and which were outside it.
 
     ``neutral_L`` is the Oklab lightness of the display's black and white (where the
     lightness of an outside colour is clamped to); ``source_inside`` (``compress`` only)
-    tests the source gamut in the same PCS.
+    tests the source gamut in the same PCS; ``nearest`` gives the displayable colour the
+    display's inverse clips an outside colour to (taken within :data:`NEAR_OKLAB`).
     """
     XYZ = np.asarray(XYZ, dtype=np.float64).reshape(-1, 3)
     outside = ~display_inside(XYZ)
+    near = np.zeros(len(XYZ), dtype=bool)
+    if nearest is not None and method == "clip" and outside.any():
+        candidates = nearest(XYZ[outside])
+        distance = np.linalg.norm(PCS_to_Oklab(candidates) - PCS_to_Oklab(XYZ[outside]), axis=1)
+        near[np.flatnonzero(outside)[distance < NEAR_OKLAB]] = True
+        near_XYZ = candidates[distance < NEAR_OKLAB]
     Lab = PCS_to_Oklab(XYZ)
     Lab[outside, 0] = np.clip(Lab[outside, 0], *neutral_L)
     chroma = np.hypot(Lab[:, 1], Lab[:, 2])
     changed = outside.copy()
     if method == "clip":
-        move = outside & (chroma > _NEUTRAL_C)
+        move = outside & ~near & (chroma > _NEUTRAL_C)
         s = _largest_inside(Lab[move], display_inside, np.zeros(move.sum()), np.ones(move.sum()))
         Lab[move, 1:] *= s[:, None]
     elif method == "compress":
@@ -235,4 +249,6 @@ def map_gamut(
         raise ValueError(f"unknown gamut method {method!r}: {', '.join(GAMUT_METHODS)}")
     mapped = Oklab_to_PCS(Lab)
     mapped[~changed] = XYZ[~changed]  # exactly as they were (no round trip through Oklab)
+    if near.any():
+        mapped[near] = near_XYZ
     return mapped, outside

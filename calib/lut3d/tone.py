@@ -130,7 +130,7 @@ def _pq_rolloff(
         E = np.where(E > knee, spline, E)
     else:  # a display this dim: BT.2390 has no knee below 0; scale in PQ
         E = E * max_lum
-    E = E + min_lum * (1.0 - E) ** 4
+    E = E + min_lum * np.clip(1.0 - E / max_lum, 0.0, 1.0) ** 4  # zero at the peak
     return np.asarray(colour.models.eotf_ST2084(E), dtype=np.float64)
 
 
