@@ -46,8 +46,8 @@ def decode_lines(data: bytes, path: str) -> list[str]:
 
 
 def is_number_token(token: str) -> bool:
-    """Tell whether ``token`` starts like a number (data) rather than a keyword."""
-    return token[0] in _NUMBER_START or token.lower() in _NON_FINITE_WORDS
+    """Tell whether the line ``token`` starts like a number (data) rather than a keyword."""
+    return token[0] in _NUMBER_START or token.split(None, 1)[0].lower() in _NON_FINITE_WORDS
 
 
 def bulk_rows(

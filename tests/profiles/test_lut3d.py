@@ -140,3 +140,117 @@ def test_write_needs_a_known_format(tmp_path: Path) -> None:
         write_lut3d(tmp_path / "x.lut", random_lut(2))
     with pytest.raises(LUT3DError, match="unknown 3-D LUT format 'png'"):
         write_lut3d(tmp_path / "x.cube", random_lut(2), format="png")
+
+
+# -- apply(): trilinear and tetrahedral ------------------------------------------------
+
+
+@pytest.mark.parametrize("method", ["trilinear", "tetrahedral"])
+def test_apply_identity_is_exact_everywhere(method: str) -> None:
+    lut = LUT3D(identity_table(5))
+    RGB = np.random.default_rng(1).random((7, 11, 3))
+    out = lut.apply(RGB, method=method)
+    assert out.shape == (7, 11, 3)
+    np.testing.assert_allclose(out, RGB, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["trilinear", "tetrahedral"])
+def test_apply_returns_the_table_at_grid_points(method: str) -> None:
+    lut = random_lut(9)
+    index = np.random.default_rng(2).integers(0, 9, (200, 3))
+    out = lut.apply(index / 8.0, method=method)
+    np.testing.assert_array_equal(out, lut.table[index[:, 0], index[:, 1], index[:, 2]])
+
+
+def _kasson(corners: dict[str, np.ndarray], fr: float, fg: float, fb: float) -> np.ndarray:
+    """The six tetrahedra written out case by case (Kasson et al. 1995, table 1)."""
+    c = corners
+    if fr >= fg >= fb:
+        return (1 - fr) * c["000"] + (fr - fg) * c["100"] + (fg - fb) * c["110"] + fb * c["111"]
+    if fr >= fb >= fg:
+        return (1 - fr) * c["000"] + (fr - fb) * c["100"] + (fb - fg) * c["101"] + fg * c["111"]
+    if fb >= fr >= fg:
+        return (1 - fb) * c["000"] + (fb - fr) * c["001"] + (fr - fg) * c["101"] + fg * c["111"]
+    if fg >= fr >= fb:
+        return (1 - fg) * c["000"] + (fg - fr) * c["010"] + (fr - fb) * c["110"] + fb * c["111"]
+    if fg >= fb >= fr:
+        return (1 - fg) * c["000"] + (fg - fb) * c["010"] + (fb - fr) * c["011"] + fr * c["111"]
+    return (1 - fb) * c["000"] + (fb - fg) * c["001"] + (fg - fr) * c["011"] + fr * c["111"]
+
+
+def test_tetrahedral_matches_the_case_by_case_formula_off_grid() -> None:
+    lut = random_lut(4, seed=7)
+    rng = np.random.default_rng(8)
+    points = rng.random((300, 3))
+    out = lut.apply(points, method="tetrahedral")
+    for point, value in zip(points, out):
+        grid = point * 3
+        low = np.minimum(np.floor(grid).astype(int), 2)
+        fr, fg, fb = grid - low
+        corners = {
+            f"{i}{j}{k}": lut.table[low[0] + i, low[1] + j, low[2] + k]
+            for i in (0, 1)
+            for j in (0, 1)
+            for k in (0, 1)
+        }
+        np.testing.assert_allclose(value, _kasson(corners, fr, fg, fb), atol=1e-12)
+
+
+def test_trilinear_matches_the_product_formula_off_grid() -> None:
+    lut = random_lut(2, seed=9)
+    fr, fg, fb = 0.2, 0.7, 0.45
+    expected = sum(
+        (fr if i else 1 - fr) * (fg if j else 1 - fg) * (fb if k else 1 - fb) * lut.table[i, j, k]
+        for i in (0, 1)
+        for j in (0, 1)
+        for k in (0, 1)
+    )
+    np.testing.assert_allclose(lut.apply([fr, fg, fb]), expected, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("method", "theirs"),
+    [
+        ("trilinear", "table_interpolation_trilinear"),
+        ("tetrahedral", "table_interpolation_tetrahedral"),
+    ],
+)
+def test_apply_agrees_with_colour_science(method: str, theirs: str) -> None:
+    import colour.algebra
+
+    lut = random_lut(17, seed=11)
+    RGB = np.random.default_rng(12).random((1000, 3))
+    reference = getattr(colour.algebra, theirs)(RGB, lut.table)
+    np.testing.assert_allclose(lut.apply(RGB, method=method), reference, atol=1e-10)
+
+
+def test_tetrahedral_and_trilinear_differ_off_grid() -> None:
+    lut = random_lut(3, seed=13)
+    point = [0.3, 0.8, 0.55]
+    assert np.abs(lut.apply(point) - lut.apply(point, method="tetrahedral")).max() > 1e-3
+
+
+def test_apply_uses_the_domain_and_clamps_outside_it() -> None:
+    table = identity_table(9) ** 2
+    lut = LUT3D(table, domain_min=(0.0, 0.0, -1.0), domain_max=(2.0, 2.0, 1.0))
+    np.testing.assert_allclose(lut.apply([1.0, 2.0, 0.0]), [0.25, 1.0, 0.25], atol=1e-12)
+    np.testing.assert_allclose(lut.apply([-5.0, 9.0, 3.0]), [0.0, 1.0, 1.0], atol=1e-12)
+
+
+def test_apply_refuses_bad_input() -> None:
+    lut = random_lut(2)
+    with pytest.raises(LUT3DError, match="unknown interpolation 'cubic'"):
+        lut.apply([0.1, 0.2, 0.3], method="cubic")  # type: ignore[arg-type]
+    with pytest.raises(LUT3DError, match=r"shape \(\.\.\., 3\)"):
+        lut.apply([0.1, 0.2])
+    with pytest.raises(LUT3DError, match="NaN"):
+        lut.apply([0.1, np.nan, 0.3])
+
+
+def test_apply_is_quick_on_an_image() -> None:
+    lut = random_lut(33)
+    image = np.random.default_rng(4).random((512, 512, 3))
+    for method in ("trilinear", "tetrahedral"):
+        start = time.perf_counter()
+        lut.apply(image, method=method)  # type: ignore[arg-type]
+        assert time.perf_counter() - start < 10.0
