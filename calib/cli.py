@@ -35,6 +35,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "Chart accuracy against measuring time and patch count for every model.",
     ),
     "info": ("calib.commands.info", "Print the tags of an ICC profile in human terms."),
+    "lookup": (
+        "calib.commands.lookup",
+        "What a profile says RGB shows, and which RGB shows a colour.",
+    ),
     "devices": ("calib.commands.devices", "List serial ports and probe them for instruments."),
     "read": ("calib.commands.read", "Take spot readings with a colorimeter (XYZ, xyY, CCT)."),
     "sim": ("calib.commands.sim", "Serve a simulated instrument on a pseudo-terminal."),
