@@ -89,9 +89,13 @@ def grid_RGB(size: int) -> NDArray[np.float64]:
 
 
 def _check_spec(spec: LUT3DSpec) -> None:
+    from profiles.lut3d import LUT3DError
     from profiles.lut3d.lut import check_size
 
-    check_size(spec.size)
+    try:
+        check_size(spec.size)
+    except LUT3DError as exc:
+        raise CalibError(f"--size {spec.size}: {exc.reason}") from None
     for value, allowed, option in (
         (spec.white, WHITES, "--white"),
         (spec.intent, INTENTS, "--intent"),
