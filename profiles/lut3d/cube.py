@@ -64,7 +64,8 @@ def format_cube(lut: LUT3D, bits: int | None = None) -> str:
 
 
 def _number(value: float) -> str:
-    return f"{value:.{CUBE_DECIMALS}f}".rstrip("0").rstrip(".") if value % 1 else f"{value:.1f}"
+    """The shortest text that reads back as ``value`` exactly."""
+    return repr(float(value))
 
 
 @dataclass
