@@ -151,7 +151,9 @@ def parse_cube(data: bytes, path: str) -> LUT3D:
     if header.size is None:
         if start < len(lines):
             raise LUT3DError("table data before LUT_3D_SIZE", path=path, line=start + 1)
-        raise LUT3DError("no LUT_3D_SIZE line (not a 3-D .cube file)", path=path, line=len(lines))
+        raise LUT3DError(
+            "no LUT_3D_SIZE line (not a 3-D .cube file)", path=path, line=max(len(lines), 1)
+        )
     size = header.size
     values = bulk_rows(lines[start:], 3, size**3)
     if values is None:

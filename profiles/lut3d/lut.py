@@ -77,7 +77,7 @@ def _triple(value: ArrayLike, name: str) -> tuple[float, float, float]:
     return (float(array[0]), float(array[1]), float(array[2]))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LUT3D:
     """A 3-D lookup table from RGB to RGB.
 
@@ -133,6 +133,19 @@ class LUT3D:
         object.__setattr__(self, "domain_min", low)
         object.__setattr__(self, "domain_max", high)
         object.__setattr__(self, "comments", tuple(self.comments))
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every field is, the table value for value."""
+        if not isinstance(other, LUT3D):
+            return NotImplemented
+        return np.array_equal(self.table, other.table) and (
+            self.title,
+            self.domain_min,
+            self.domain_max,
+            self.comments,
+        ) == (other.title, other.domain_min, other.domain_max, other.comments)
+
+    __hash__ = None  # type: ignore[assignment]  # mutable-looking array inside
 
     @property
     def size(self) -> int:

@@ -85,7 +85,7 @@ def parse_3dl(data: bytes, path: str) -> LUT3D:
             mesh = _mesh(text, path, number)
             break
     else:
-        raise LUT3DError("no mesh line (not a .3dl file)", path=path, line=len(lines))
+        raise LUT3DError("no mesh line (not a .3dl file)", path=path, line=max(len(lines), 1))
     if header is not None and len(mesh) != 2 ** header[0] + 1:
         reason = f"{len(mesh)} mesh points, but 'Mesh {header[0]}' on line {header[1]} says"
         raise LUT3DError(f"{reason} {2 ** header[0] + 1}", path=path, line=number)

@@ -35,6 +35,13 @@ def test_identity_table_is_indexed_red_first() -> None:
     assert table[1, 2, 3].tolist() == [0.25, 0.5, 0.75]
 
 
+def test_luts_compare_by_value() -> None:
+    assert random_lut(3) == random_lut(3)
+    assert random_lut(3) != random_lut(3, seed=2)
+    assert LUT3D(identity_table(3)) != LUT3D(identity_table(3), title="other")
+    assert random_lut(3) != "not a LUT"
+
+
 def test_lut_is_read_only_and_validated() -> None:
     lut = random_lut(3)
     with pytest.raises(ValueError):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -96,16 +97,6 @@ def _check(error: LUT3DError, path: Path, line: int, fragment: str) -> None:
     assert (error.path, error.line) == (str(path), line)
 
 
-@pytest.mark.parametrize("case", sorted(CUBE_CASES))
-def test_malformed_cube(tmp_path: Path, case: str) -> None:
-    text, line, fragment = CUBE_CASES[case]
-    path = tmp_path / "bad.cube"
-    path.write_text(text)
-    with pytest.raises(LUT3DError) as caught:
-        read_lut3d(path)
-    _check(caught.value, path, line, fragment)
-
-
 def test_cube_not_utf8_or_binary(tmp_path: Path) -> None:
     path = tmp_path / "bin.cube"
     path.write_bytes(b"LUT_3D_SIZE 2\n0 0 0\n\xff\xfe 0 0\n")
@@ -155,7 +146,7 @@ def threedl(lines: list[str]) -> str:
 
 
 THREEDL_CASES = {
-    "empty": ("", 0, "no mesh line"),
+    "empty": ("", 1, "no mesh line"),
     "mesh not at 0": (threedl(replaced(THREEDL, 2, "1 512 1023")), 3, "must start at 0"),
     "mesh top": (
         threedl(replaced(THREEDL, 2, "0 500 1000")),
@@ -202,16 +193,6 @@ THREEDL_CASES = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(THREEDL_CASES))
-def test_malformed_3dl(tmp_path: Path, case: str) -> None:
-    text, line, fragment = THREEDL_CASES[case]
-    path = tmp_path / "bad.3dl"
-    path.write_text(text)
-    with pytest.raises(LUT3DError) as caught:
-        read_lut3d(path)
-    _check(caught.value, path, line, fragment)
-
-
 # -- eeColor ------------------------------------------------------------------------------
 
 
@@ -247,11 +228,25 @@ EECOLOR_CASES = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(EECOLOR_CASES))
-def test_malformed_eecolor(tmp_path: Path, case: str) -> None:
-    change, line, fragment = EECOLOR_CASES[case]
-    path = tmp_path / "bad.txt"
-    path.write_text("\n".join(change(list(eecolor_lines()))) + "\n")
+def _eecolor(change: Callable[[list[str]], list[str]]) -> Callable[[], str]:
+    return lambda: "\n".join(change(list(eecolor_lines()))) + "\n"
+
+
+#: Every case by (file suffix, name): the content (or what makes it), the line, the fault.
+CASES: dict[tuple[str, str], tuple[str | Callable[[], str], int, str]] = {
+    **{(".cube", name): case for name, case in CUBE_CASES.items()},
+    **{(".3dl", name): case for name, case in THREEDL_CASES.items()},
+    **{
+        (".txt", name): (_eecolor(change), *rest) for name, (change, *rest) in EECOLOR_CASES.items()
+    },
+}
+
+
+@pytest.mark.parametrize(("suffix", "case"), sorted(CASES))
+def test_malformed_file(tmp_path: Path, suffix: str, case: str) -> None:
+    content, line, fragment = CASES[suffix, case]
+    path = tmp_path / f"bad{suffix}"
+    path.write_text(content if isinstance(content, str) else content())
     with pytest.raises(LUT3DError) as caught:
         read_lut3d(path)
     _check(caught.value, path, line, fragment)
