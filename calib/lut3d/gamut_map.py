@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 __all__ = [
     "COMPRESS_KNEE",
     "GAMUT_METHODS",
+    "HUE_WEIGHT",
     "Inside",
     "Oklab_to_PCS",
     "PCS_to_Oklab",
@@ -50,11 +51,9 @@ _BISECTION_STEPS = 30
 #: A colour this close to the neutral axis (Oklab chroma) is not moved along its line.
 _NEUTRAL_C = 1e-7
 
-#: An outside colour whose nearest displayable colour (the inverse's own clip, per channel)
-#: is this close to it in Oklab (about 0.5 ΔE2000) takes that colour: along a constant
-#: lightness and hue line, a colour barely outside can leave the gamut through a thin slab
-#: (the black floor of a channel near a primary) and land far away.
-NEAR_OKLAB = 0.005
+#: Weight of the hue difference against lightness and chroma when ``clip`` picks the nearer
+#: of its two candidates (Oklab distance).
+HUE_WEIGHT = 2.0
 
 #: Linear channels this far outside their range still count as inside (s15Fixed16 noise).
 _LINEAR_TOLERANCE = 1e-6
@@ -201,6 +200,37 @@ def _compress_chroma(
     return np.where(squeeze, np.minimum(compressed, display_C), C)
 
 
+def _weighted_distance(
+    Lab_1: NDArray[np.float64], Lab_2: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Oklab distance with the hue difference weighted by :data:`HUE_WEIGHT`."""
+    C_1, C_2 = np.hypot(Lab_1[:, 1], Lab_1[:, 2]), np.hypot(Lab_2[:, 1], Lab_2[:, 2])
+    ab2 = np.sum((Lab_1[:, 1:] - Lab_2[:, 1:]) ** 2, axis=1)
+    H2 = np.maximum(ab2 - (C_1 - C_2) ** 2, 0.0)
+    return np.sqrt((Lab_1[:, 0] - Lab_2[:, 0]) ** 2 + (C_1 - C_2) ** 2 + HUE_WEIGHT**2 * H2)
+
+
+def _clip(
+    Lab: NDArray[np.float64],
+    display_inside: Inside,
+    nearest: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None,
+) -> NDArray[np.float64]:
+    """Return the PCS XYZ of outside colours (Oklab, lightness clamped) clipped."""
+    chroma = np.hypot(Lab[:, 1], Lab[:, 2])
+    move = chroma > _NEUTRAL_C
+    s = _largest_inside(Lab[move], display_inside, np.zeros(move.sum()), np.ones(move.sum()))
+    clipped = Lab.copy()
+    clipped[move, 1:] *= s[:, None]
+    mapped = Oklab_to_PCS(clipped)
+    if nearest is not None:
+        candidates = nearest(Oklab_to_PCS(Lab))
+        closer = _weighted_distance(PCS_to_Oklab(candidates), Lab) < _weighted_distance(
+            clipped, Lab
+        )
+        mapped[closer] = candidates[closer]
+    return mapped
+
+
 def map_gamut(
     XYZ: NDArray[np.float64],
     display_inside: Inside,
@@ -214,28 +244,20 @@ def map_gamut(
 
     ``neutral_L`` is the Oklab lightness of the display's black and white (where the
     lightness of an outside colour is clamped to); ``source_inside`` (``compress`` only)
-    tests the source gamut in the same PCS; ``nearest`` gives the displayable colour the
-    display's inverse clips an outside colour to (taken within :data:`NEAR_OKLAB`).
+    tests the source gamut in the same PCS; ``nearest`` (``clip`` only) gives the
+    displayable colour the display's inverse clips a colour to, taken where it is nearer.
     """
     XYZ = np.asarray(XYZ, dtype=np.float64).reshape(-1, 3)
     outside = ~display_inside(XYZ)
-    near = np.zeros(len(XYZ), dtype=bool)
-    if nearest is not None and method == "clip" and outside.any():
-        candidates = nearest(XYZ[outside])
-        distance = np.linalg.norm(PCS_to_Oklab(candidates) - PCS_to_Oklab(XYZ[outside]), axis=1)
-        near[np.flatnonzero(outside)[distance < NEAR_OKLAB]] = True
-        near_XYZ = candidates[distance < NEAR_OKLAB]
     Lab = PCS_to_Oklab(XYZ)
     Lab[outside, 0] = np.clip(Lab[outside, 0], *neutral_L)
-    chroma = np.hypot(Lab[:, 1], Lab[:, 2])
-    changed = outside.copy()
+    mapped = XYZ.copy()  # what is not moved stays exactly as it was
     if method == "clip":
-        move = outside & ~near & (chroma > _NEUTRAL_C)
-        s = _largest_inside(Lab[move], display_inside, np.zeros(move.sum()), np.ones(move.sum()))
-        Lab[move, 1:] *= s[:, None]
+        mapped[outside] = _clip(Lab[outside], display_inside, nearest)
     elif method == "compress":
         if source_inside is None:
             raise ValueError("compress needs the source gamut")
+        chroma = np.hypot(Lab[:, 1], Lab[:, 2])
         move = chroma > _NEUTRAL_C
         points = Lab[move]
         ones = np.ones(len(points))
@@ -244,11 +266,9 @@ def map_gamut(
         C = chroma[move]
         new_C = _compress_chroma(C, display_s * C, source_s * C)
         Lab[move, 1:] *= (new_C / C)[:, None]
+        changed = outside.copy()
         changed[np.flatnonzero(move)[new_C != C]] = True
+        mapped[changed] = Oklab_to_PCS(Lab[changed])
     else:
         raise ValueError(f"unknown gamut method {method!r}: {', '.join(GAMUT_METHODS)}")
-    mapped = Oklab_to_PCS(Lab)
-    mapped[~changed] = XYZ[~changed]  # exactly as they were (no round trip through Oklab)
-    if near.any():
-        mapped[near] = near_XYZ
     return mapped, outside

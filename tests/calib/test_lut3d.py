@@ -16,8 +16,9 @@ from calib.lut3d import LUT3DSpec, build_lut3d, grid_RGB
 from calib.lut3d.build import profile_boundary
 from calib.lut3d.gamut_map import (
     COMPRESS_KNEE,
-    NEAR_OKLAB,
+    Oklab_to_PCS,
     PCS_to_Oklab,
+    _weighted_distance,
     linear_range_boundary,
     map_gamut,
 )
@@ -159,20 +160,27 @@ def _hue_deg(Lab):
     return np.degrees(np.arctan2(Lab[:, 2], Lab[:, 1]))
 
 
-def test_clip_keeps_lightness_and_hue(profiles):
+def test_clip_keeps_lightness_and_hue_or_takes_the_nearer_channel_clip(profiles):
     spec = LUT3DSpec(profiles["ips"], size=17)
     built, target, shown = _grid_Oklab(profiles["ips"], spec)
-    out = built.out_of_gamut.reshape(-1)
-    chroma = np.hypot(target[:, 1], target[:, 2])
-    distance = np.linalg.norm(shown - target, axis=1)
-    # the colours barely outside take the display's own clip (within NEAR_OKLAB of them)
-    assert np.all(distance[out & (distance < NEAR_OKLAB)] < NEAR_OKLAB)
-    moved = out & (chroma > 0.02) & (target[:, 0] > 0.1) & (distance >= NEAR_OKLAB)
-    assert moved.sum() > 100
-    np.testing.assert_allclose(shown[moved, 0], target[moved, 0], atol=1e-3)
-    dh = np.abs((_hue_deg(shown[moved]) - _hue_deg(target[moved]) + 180) % 360 - 180)
-    assert dh.max() < 0.5
-    assert np.all(np.hypot(shown[moved, 1], shown[moved, 2]) < chroma[moved])
+    display = ProfileColour(read_profile(profiles["ips"]))
+    out = built.out_of_gamut.reshape(-1) & (target[:, 0] > 0.1)  # not black's own tint
+    target_PCS = Oklab_to_PCS(target[out])
+    along_line, _ = map_gamut(target_PCS, profile_boundary(display), "clip")  # L/h only
+    along = PCS_to_Oklab(along_line)
+    np.testing.assert_allclose(along[:, 0], target[out, 0], atol=1e-9)
+    dh_line = np.abs((_hue_deg(along) - _hue_deg(target[out]) + 180) % 360 - 180)
+    assert dh_line[np.hypot(*target[out, 1:].T) > 0.02].max() < 1e-6
+    kept = np.abs(shown[out, 0] - target[out, 0]) < 1e-3
+    assert kept.sum() > 100  # most take the line's point
+    # the others took the display's own clip because it is nearer (hue weighted double)
+    # than the line's point, where that is inside (near black the line may have none)
+    real = profile_boundary(display)(along_line)
+    assert real.mean() > 0.9
+    nearer = _weighted_distance(shown[out], target[out]) <= _weighted_distance(along, target[out])
+    assert np.all(nearer[real & ~kept])
+    less = np.hypot(*shown[out, 1:].T) < np.hypot(*target[out, 1:].T) + 1e-3
+    assert np.all(less[real])
 
 
 def test_compress_keeps_lightness_and_hue_and_colours_below_the_knee(profiles):
@@ -187,8 +195,6 @@ def test_compress_keeps_lightness_and_hue_and_colours_below_the_knee(profiles):
     directions = np.stack([np.full_like(hues, 0.6), np.cos(hues), np.sin(hues)], axis=-1)
     Lab = directions[:, None, :] * np.stack([np.ones_like(scales), scales, scales], -1)[None]
     Lab[..., 1:] *= 0.4
-    from calib.lut3d.gamut_map import Oklab_to_PCS
-
     XYZ = Oklab_to_PCS(Lab.reshape(-1, 3))
     XYZ = XYZ[source_inside(XYZ)]
     mapped, outside = map_gamut(XYZ, inside, "compress", source_inside=source_inside)
