@@ -74,7 +74,16 @@ from profiles import lcms  # noqa: E402
 from profiles.argyll import read_ti1, write_ti3  # noqa: E402
 
 COLPROF_TYPES = ("G", "g", "S", "s", "X", "l")
-CALIB_MODELS = ("matrix-gamma", "matrix-gog", "matrix-shaper", "lut", "auto")
+CALIB_MODELS = (
+    "matrix-gamma",
+    "matrix-gog-shared",
+    "matrix-para-shared",
+    "matrix-gog",
+    "matrix-para",
+    "matrix-shaper",
+    "lut",
+    "auto",
+)
 #: Models run at every sweep size; the others only at the table sizes.
 SWEEP_MODELS = ("lut", "auto")
 PRESETS = ("ips", "wide", "woled", "crosstalk")
@@ -433,6 +442,32 @@ def main() -> None:
         args.json.write_text(json.dumps(raw, indent=1) + "\n")
 
 
+def issue13_lines(files, presets, sizes, table_sizes):
+    """Issue 13's goal (auto at most half the best colprof type) and how often auto picked
+    the single model best against the truth (on the files where every model ran)."""
+    half = [
+        f"{p}-{s}"
+        for p in presets
+        for s in sizes
+        if mean_or_inf(files[(p, s)]["results"]["calib auto"])
+        <= 0.5 * best_colprof(files[(p, s)]["results"])[0]
+    ]
+    hits = total = 0
+    for p in presets:
+        for s in table_sizes:
+            r = files[(p, s)]["results"]
+            singles = {m: mean_or_inf(r.get(f"calib {m}")) for m in CALIB_MODELS if m != "auto"}
+            picked = r["calib auto"].get("picked")
+            total += 1
+            hits += picked in singles and singles[picked] <= min(singles.values()) + 0.005
+    count = len(presets) * len(sizes)
+    return [
+        f"Issue 13: auto at most half the best colprof type's mean ΔE2000 on {len(half)} of "
+        f"{count} files; auto picked the model best against the truth (within 0.005) on "
+        f"{hits} of {total} files where every model ran."
+    ]
+
+
 def report(files, adaptive, timing, presets, sizes, table_sizes, timing_size, repeats):
     lines = []
     tools = [f"colprof -a{k}" for k in COLPROF_TYPES] + [f"calib {m}" for m in CALIB_MODELS]
@@ -497,6 +532,8 @@ def report(files, adaptive, timing, presets, sizes, table_sizes, timing_size, re
         f"Goal (a): met on {met} of {total} files"
         + (f"; not met on {', '.join(misses)}." if misses else ".")
     )
+    lines.append("")
+    lines.extend(issue13_lines(files, presets, sizes, table_sizes))
     lines.append("")
     lines.append("#### Goal (b): patches needed to reach a mean ΔE2000 target")
     lines.append("")
