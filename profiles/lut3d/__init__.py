@@ -20,7 +20,14 @@ Examples
 from __future__ import annotations
 
 from profiles.lut3d.formats import LUT_FORMATS, LUTFormat, format_for, read_lut3d, write_lut3d
-from profiles.lut3d.lut import LUT3D, MAX_LUT3D_SIZE, MIN_LUT3D_SIZE, LUT3DError, identity_table
+from profiles.lut3d.lut import (
+    LUT3D,
+    MAX_LUT3D_SIZE,
+    MIN_LUT3D_SIZE,
+    LUT3DError,
+    check_size,
+    identity_table,
+)
 
 __all__ = [
     "LUT3D",
@@ -29,6 +36,7 @@ __all__ = [
     "LUTFormat",
     "MAX_LUT3D_SIZE",
     "MIN_LUT3D_SIZE",
+    "check_size",
     "format_for",
     "identity_table",
     "read_lut3d",

@@ -11,7 +11,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from profiles.errors import FileFormatError
 
-__all__ = ["LUT3D", "LUT3DError", "MAX_LUT3D_SIZE", "MIN_LUT3D_SIZE", "identity_table"]
+__all__ = [
+    "LUT3D",
+    "LUT3DError",
+    "MAX_LUT3D_SIZE",
+    "MIN_LUT3D_SIZE",
+    "check_size",
+    "identity_table",
+]
 
 #: Largest grid a file may hold: 129 points a side (2 146 689 entries). Larger grids are
 #: more than any display, LUT box or grading tool uses (65 is the usual maximum) and take
