@@ -8,7 +8,8 @@ A text file of integers:
   codes ``0 64 128 ... 1023`` (12- or 16-bit codes are read too);
 - N³ lines ``R G B`` of output codes, ``0 .. 2**bits - 1``, **blue changing fastest**,
   then green, then red: line ``k`` holds ``table[r, g, b]`` with ``k = N² r + N g + b``;
-- optionally the Lustre trailer ``LUT8`` and ``gamma 1.0``; ``#`` comment lines.
+- optionally the Lustre trailer ``LUT8`` and ``gamma 1.0``; ``#`` comment lines (we
+  write the title as a first comment ``# Title: ...``).
 
 We write the Lustre form (the header records the output depth, which the Flame form,
 without it, leaves readers to guess from the largest value), 12-bit output by default (the
@@ -43,6 +44,8 @@ THREEDL_BITS = (12, 10, 16)
 #: Grid sizes the Lustre header can state (``2**m + 1``).
 THREEDL_SIZES = tuple(2**m + 1 for m in range(1, 8))
 _MESH_BITS = 10
+#: The comment line that holds the title (the format has no title of its own).
+_TITLE = "# Title: "
 
 
 def format_3dl(lut: LUT3D, bits: int | None = None) -> str:
@@ -57,7 +60,8 @@ def format_3dl(lut: LUT3D, bits: int | None = None) -> str:
         raise LUT3DError(".3dl holds the domain 0..1 only")
     codes = quantise(lut.table, bits, ".3dl")
     mesh = np.round(np.linspace(0, 2**_MESH_BITS - 1, lut.size)).astype(int)
-    head = [f"# {comment}".rstrip() for comment in (lut.title, *lut.comments) if comment]
+    head = [f"{_TITLE}{lut.title}"] if lut.title else []
+    head += [f"# {comment}".rstrip() for comment in lut.comments]
     head += ["3DMESH", f"Mesh {lut.size.bit_length() - 1} {bits}", " ".join(map(str, mesh))]
     rows = codes.reshape(-1).tolist()  # table[r, g, b] in C order: blue fastest
     return (
@@ -90,7 +94,10 @@ def parse_3dl(data: bytes, path: str) -> LUT3D:
         reason = f"{len(mesh)} mesh points, but 'Mesh {header[0]}' on line {header[1]} says"
         raise LUT3DError(f"{reason} {2 ** header[0] + 1}", path=path, line=number)
     table = _table(lines, number, _data_end(lines), len(mesh), bits, path)
-    return LUT3D(table, title=comments[0] if comments else "", comments=tuple(comments[1:]))
+    title = ""
+    if comments and comments[0].startswith(_TITLE[2:]):
+        title = comments.pop(0)[len(_TITLE) - 2 :]
+    return LUT3D(table, title=title, comments=tuple(comments))
 
 
 def _data_end(lines: list[str]) -> int:

@@ -46,6 +46,13 @@ def test_3dl_round_trip(tmp_path: Path, size: int, bits: int) -> None:
     assert (back.title, back.comments) == ("three dl", ("second",))
 
 
+def test_3dl_title_and_comments_come_back_apart(tmp_path: Path) -> None:
+    for title, comments in (("", ("only a comment",)), ("a title", ()), ("t", ("c1", "c2"))):
+        write_lut3d(tmp_path / "c.3dl", LUT3D(identity_table(3), title=title, comments=comments))
+        back = read_lut3d(tmp_path / "c.3dl")
+        assert (back.title, back.comments) == (title, comments)
+
+
 def test_3dl_layout_blue_fastest_12_bit_by_default() -> None:
     text = format_3dl(LUT3D(identity_table(3)))
     lines = text.splitlines()
