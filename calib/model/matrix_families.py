@@ -143,7 +143,10 @@ def para_family(*, shared: bool = False) -> Family:
 
     def curves(c: Vector, p: Vector) -> tuple[ToneCurve, ...]:
         q = per_channel(p).reshape(3, 3)
-        return tuple(LinearToeCurve(*(float(v) for v in q[i]), float(c[i])) for i in range(3))
+        return tuple(
+            LinearToeCurve(float(q[i, 0]), float(q[i, 1]), float(q[i, 2]), float(c[i]))
+            for i in range(3)
+        )
 
     def penalty(p: Vector) -> Vector:
         return TOE_PRIOR * (p[2::3] - tangent_toe(p[0::3], p[1::3]))
