@@ -108,6 +108,14 @@ class _Header:
         else:
             self._domain(name, rest, line)
 
+    def check_domain(self) -> None:
+        """Raise unless the domain's minimum is below its maximum on every axis."""
+        if not all(a < b for a, b in zip(self.domain_min, self.domain_max)):
+            names = ("DOMAIN_MIN", "DOMAIN_MAX", "LUT_3D_INPUT_RANGE")
+            line = max(self.seen.get(name, 0) for name in names)
+            reason = f"domain minimum {self.domain_min} is not below maximum {self.domain_max}"
+            raise LUT3DError(reason + " on every axis", path=self.path, line=line)
+
     def _domain(self, name: str, rest: str, line: int) -> None:
         count = 2 if name == "LUT_3D_INPUT_RANGE" else 3
         values = parse_rows([rest], [line], self.path)[0] if count == 3 else None
@@ -127,9 +135,6 @@ class _Header:
             self.domain_min = tuple(float(v) for v in values)
         else:
             self.domain_max = tuple(float(v) for v in values)
-        if not all(a < b for a, b in zip(self.domain_min, self.domain_max)):
-            reason = f"domain minimum {self.domain_min} is not below maximum {self.domain_max}"
-            raise LUT3DError(reason + " on every axis", path=self.path, line=line)
 
 
 def parse_cube(data: bytes, path: str) -> LUT3D:
@@ -154,6 +159,7 @@ def parse_cube(data: bytes, path: str) -> LUT3D:
         raise LUT3DError(
             "no LUT_3D_SIZE line (not a 3-D .cube file)", path=path, line=max(len(lines), 1)
         )
+    header.check_domain()
     size = header.size
     values = bulk_rows(lines[start:], 3, size**3)
     if values is None:

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from profiles.errors import FileFormatError
 from profiles.lut3d import (
@@ -18,7 +20,7 @@ from profiles.lut3d import (
     read_lut3d,
     write_lut3d,
 )
-from profiles.lut3d.cube import format_cube
+from profiles.lut3d.cube import format_cube, parse_cube
 
 RNG_SEED = 20261222
 
@@ -261,3 +263,34 @@ def test_apply_is_quick_on_an_image() -> None:
         start = time.perf_counter()
         lut.apply(image, method=method)  # type: ignore[arg-type]
         assert time.perf_counter() - start < 10.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    size=st.integers(2, 6),
+    seed=st.integers(0, 2**32 - 1),
+    scale=st.floats(1e-3, 1e3),
+    low=st.floats(-10, 10),
+)
+def test_cube_round_trip_property(size: int, seed: int, scale: float, low: float) -> None:
+    rng = np.random.default_rng(seed)
+    high = low + scale
+    lut = LUT3D(
+        rng.uniform(-scale, scale, (size, size, size, 3)),
+        domain_min=(low, low, low),
+        domain_max=(high, high, high),
+    )
+    back = parse_cube(format_cube(lut).encode(), "p.cube")
+    np.testing.assert_allclose(back.table, lut.table, rtol=0, atol=0.5e-7 * (1 + 1e-9))
+    assert (back.domain_min, back.domain_max) == (lut.domain_min, lut.domain_max)
+
+
+def test_cube_domain_read_by_colour_science(tmp_path: Path) -> None:
+    import colour
+
+    lut = LUT3D(identity_table(5), domain_min=(0.0, -0.5, 0.1), domain_max=(1.0, 1.5, 2.0))
+    write_lut3d(tmp_path / "d.cube", lut)
+    theirs = colour.io.read_LUT(str(tmp_path / "d.cube"))
+    np.testing.assert_array_equal(theirs.domain, [[0.0, -0.5, 0.1], [1.0, 1.5, 2.0]])
+    RGB = np.array([[0.5, 0.0, 1.0], [0.25, 1.5, 0.1]])
+    np.testing.assert_allclose(theirs.apply(RGB), lut.apply(RGB), atol=1e-7)

@@ -50,6 +50,16 @@ CUBE_CASES = {
         3,
         "domain minimum (0.0, 0.0, 0.0) is not below maximum (1.0, 0.0, 1.0)",
     ),
+    "domain max below the default min": (
+        cube(head=["LUT_3D_SIZE 2", "DOMAIN_MAX 1 -1 1"]),
+        2,
+        "domain minimum (0.0, 0.0, 0.0) is not below maximum (1.0, -1.0, 1.0)",
+    ),
+    "input range reversed": (
+        cube(head=["LUT_3D_SIZE 2", "LUT_3D_INPUT_RANGE 1 0"]),
+        2,
+        "domain minimum (1.0, 1.0, 1.0) is not below maximum (0.0, 0.0, 0.0)",
+    ),
     "domain with two numbers": (cube(head=["LUT_3D_SIZE 2", "DOMAIN_MIN 0 0"]), 2, "2 values"),
     "domain NaN": (cube(head=["LUT_3D_SIZE 2", "DOMAIN_MAX 1 nan 1"]), 2, "is not finite"),
     "input range and domain": (
