@@ -4,8 +4,13 @@ Start from a small designed set (white, black, the primaries and secondaries, a 
 grey ramp, half-drive primaries and a few space-filling mixes), check early whether the
 display adds its channels (white against the sum of the primaries, each secondary against
 its two primaries), fit the candidate models, and add patches where they are needed until
-the cross-validated error of the model ``auto`` would pick reaches the target, the patch or
-time budget runs out, or more patches stop helping (the error is at the meter's noise).
+the cross-validated error of the model ``auto`` would pick, less the meter's noise, reaches
+the target, the patch or time budget runs out, or more patches stop helping.
+
+The meter's noise comes from white and a grey read twice (:mod:`calib.adaptive.noise`):
+the part of the held-out error that the readings' noise alone explains is taken out before
+the error is compared with the target, and a target under that noise floor is reported as
+unreachable after the start set instead of measured until the rounds plateau.
 
 New patches come from :mod:`calib.adaptive.choose`. Every reading is checked against the
 current fit as it arrives (:class:`calib.adaptive.check.ReadingCheck`): one much farther
@@ -29,6 +34,13 @@ from numpy.typing import NDArray
 
 from calib.adaptive.check import ReadingCheck
 from calib.adaptive.choose import choose_patches, ramps_not_in, sobol_pool
+from calib.adaptive.noise import (
+    REPEATED_RGB,
+    Repeatability,
+    estimate_repeatability,
+    model_error_dE,
+    noise_floor_dE,
+)
 from calib.adaptive.spec import (
     AdaptiveResult,
     AdaptiveSpec,
@@ -40,9 +52,9 @@ from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
 from calib.model.base import DisplayModel
 from calib.model.checks import ADDITIVITY_TOLERANCE, is_additive, worst_mixing_error
 from calib.model.readings import reference_white
-from calib.verify import ModelChoice, select_model
+from calib.verify import ModelChoice, anchor_mask, select_model
 
-__all__ = ["LUT_MIN_PATCHES", "MATRIX_MODELS", "measure_adaptively"]
+__all__ = ["LUT_MIN_PATCHES", "MATRIX_MODELS", "measure_adaptively", "unreachable_target"]
 
 log = logging.getLogger(__name__)
 
@@ -66,6 +78,7 @@ class _Run:
     candidates: tuple[str, ...]
     pool: NDArray[np.float64]
     used: NDArray[np.bool_]
+    repeatability: Repeatability
     steps: list[AdaptiveStep] = field(default_factory=list)
     ramps_added: bool = False
 
@@ -80,6 +93,8 @@ class _Round:
 
     choice: ModelChoice
     chosen_dE: float
+    noise_dE: float
+    model_dE: float
     fits: dict[str, DisplayModel]
     white: NDArray[np.float64]
     waiting_for_lut: bool
@@ -136,7 +151,11 @@ def measure_adaptively(
         if len(new) < batch:
             stopped = f"time budget of {spec.time_budget_s:g} s reached"
             break
-    log.info("adaptive measurement stopped at %d patches: %s", len(run.RGB), stopped)
+    if stopped.startswith("target unreachable"):
+        log.warning("%s", stopped)
+        notes.append(stopped)
+    else:
+        log.info("adaptive measurement stopped at %d patches: %s", len(run.RGB), stopped)
     RGB, XYZ, roles = run.RGB, run.XYZ, ("fit",) * len(run.RGB)
     if spec.verification > 0:
         from calib.patches import patch_set_verification
@@ -155,6 +174,7 @@ def measure_adaptively(
         additive=run.additive,
         candidates=run.candidates,
         notes=notes,
+        repeatability=run.repeatability,
     )
 
 
@@ -164,6 +184,13 @@ def _start(
     """Measure the start set and decide the candidates from its additivity."""
     RGB = start_set(spec.seed)
     XYZ = np.asarray(measure(RGB, "fit"), dtype=np.float64)
+    XYZ_again = np.asarray(measure(REPEATED_RGB, "fit"), dtype=np.float64)
+    first = [int(np.flatnonzero(np.all(RGB == rgb, axis=1))[0]) for rgb in REPEATED_RGB]
+    repeatability = estimate_repeatability(XYZ[first], XYZ_again)
+    log.info(
+        "white and grey read twice: the meter repeats to %.3f %% per component",
+        100 * repeatability.relative_sigma,
+    )
     error = worst_mixing_error(RGB, XYZ)
     additive = is_additive(RGB, XYZ)
     if model != "auto":
@@ -185,7 +212,9 @@ def _start(
     )
     pool = sobol_pool(spec.seed)
     used = np.zeros(len(pool), dtype=bool)
-    return _Run(spec, RGB, XYZ, additive, candidates, pool, used), error, notes
+    run = _Run(spec, RGB, XYZ, additive, candidates, pool, used, repeatability)
+    run.add(REPEATED_RGB, XYZ_again)
+    return run, error, notes
 
 
 def _fit_round(run: _Run, elapsed_s: Callable[[], float], check: ReadingCheck | None) -> _Round:
@@ -198,15 +227,24 @@ def _fit_round(run: _Run, elapsed_s: Callable[[], float], check: ReadingCheck | 
         )
     means = {name: float(stats["mean"]) for name, stats in choice.candidates.items()}
     chosen_dE = means[choice.method]
-    run.steps.append(AdaptiveStep(len(run.RGB), means, choice.method, chosen_dE, elapsed_s()))
+    white = reference_white(run.RGB, run.XYZ)
+    scored = ~anchor_mask(run.RGB)
+    noise_dE = noise_floor_dE(
+        run.XYZ[scored], white, run.repeatability.relative_sigma, seed=run.spec.seed
+    )
+    model_dE = model_error_dE(chosen_dE, noise_dE)
+    run.steps.append(
+        AdaptiveStep(len(run.RGB), means, choice.method, chosen_dE, elapsed_s(), noise_dE, model_dE)
+    )
     log.info(
-        "%d patches: %s cross-validates at %.3f ΔE2000 (%s)",
+        "%d patches: %s cross-validates at %.3f ΔE2000, %.3f without the meter's noise (%.3f) (%s)",
         len(run.RGB),
         choice.method,
         chosen_dE,
+        model_dE,
+        noise_dE,
         ", ".join(f"{k} {v:.3f}" for k, v in means.items()),
     )
-    white = reference_white(run.RGB, run.XYZ)
     # The chosen model and the best other one: where they disagree is worth measuring.
     others = sorted((n for n in means if n != choice.method), key=means.__getitem__)[:1]
     with warnings.catch_warnings():
@@ -215,15 +253,22 @@ def _fit_round(run: _Run, elapsed_s: Callable[[], float], check: ReadingCheck | 
     if check is not None:
         check.update(fits[choice.method], white, float(choice.candidates[choice.method]["p95"]))
     waiting_for_lut = "lut" in run.candidates and "lut" not in means
-    return _Round(choice, chosen_dE, fits, white, waiting_for_lut)
+    return _Round(choice, chosen_dE, noise_dE, model_dE, fits, white, waiting_for_lut)
 
 
 def _stop_reason(run: _Run, this: _Round) -> str:
     """Return why the run stops after this round's fit, or ``""`` to go on."""
     spec = run.spec
+    target = spec.accuracy_dE
+    if target is not None and len(run.steps) == 1 and target < this.noise_dE:
+        return unreachable_target(target, this.noise_dE)
     if not this.waiting_for_lut:
-        if spec.accuracy_dE is not None and this.chosen_dE <= spec.accuracy_dE:
-            return f"target reached: {this.chosen_dE:.3f} ≤ {spec.accuracy_dE:g} ΔE2000"
+        if target is not None and this.model_dE <= target:
+            return (
+                f"target reached: {this.model_dE:.3f} ≤ {target:g} ΔE2000 without the "
+                f"meter's noise ({this.chosen_dE:.3f} cross-validated, noise "
+                f"{this.noise_dE:.3f})"
+            )
         if _plateaued(run.steps, spec.plateau):
             return (
                 f"more patches stopped helping ({this.chosen_dE:.3f} ΔE2000 for two rounds): "
@@ -232,6 +277,16 @@ def _stop_reason(run: _Run, this: _Round) -> str:
     if spec.max_patches - len(run.RGB) <= 0:
         return f"patch budget of {spec.max_patches} reached"
     return ""
+
+
+def unreachable_target(target_dE: float, noise_dE: float) -> str:
+    """Say why a target under the meter's noise floor is not measured for."""
+    return (
+        f"target unreachable: --accuracy {target_dE:g} ΔE2000 is under the meter's noise "
+        f"floor of {noise_dE:.3f} ΔE2000 (white and grey read twice); no more patches can "
+        f"confirm it, so the run stops after the start set: give --accuracy {noise_dE:.2f} "
+        "or more"
+    )
 
 
 def _batch_size(run: _Run, this: _Round, elapsed_s: Callable[[], float]) -> tuple[int, str]:

@@ -10,11 +10,15 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from calib.errors import CalibError
+
+if TYPE_CHECKING:
+    from calib.adaptive.noise import Repeatability
 
 __all__ = [
     "AdaptiveResult",
@@ -35,8 +39,9 @@ class AdaptiveSpec:
     Attributes
     ----------
     accuracy_dE
-        Target cross-validated mean ΔE2000 of the chosen model (``None``: no target, measure
-        until a budget runs out or more patches stop helping).
+        Target mean ΔE2000 of the chosen model: its cross-validated mean with the meter's
+        noise taken out (``None``: no target, measure until a budget runs out or more
+        patches stop helping).
     max_patches
         Most fitting patches to measure (the start set included).
     time_budget_s
@@ -118,13 +123,20 @@ def start_set(seed: int = 0, mixes: int = 8) -> NDArray[np.float64]:
 
 @dataclass(frozen=True)
 class AdaptiveStep:
-    """One round: how many patches, each candidate's cross-validated mean, the choice."""
+    """One round: how many patches, each candidate's cross-validated mean, the choice.
+
+    ``noise_dE`` is the mean ΔE2000 the meter's noise alone explains over the scored patches,
+    ``model_dE`` the chosen model's held-out mean with that share taken out (what the target
+    is compared with); NaN when not known.
+    """
 
     patches: int
     candidates: dict[str, float]
     chosen: str
     chosen_dE: float
     measuring_time_s: float
+    noise_dE: float = float("nan")
+    model_dE: float = float("nan")
 
 
 @dataclass
@@ -141,6 +153,7 @@ class AdaptiveResult:
     candidates: tuple[str, ...]
     rereads: int = 0
     notes: list[str] = field(default_factory=list)
+    repeatability: Repeatability | None = None
 
     def summary(self) -> dict[str, object]:
         """Return a JSON-ready account of the run for the report."""
@@ -152,14 +165,22 @@ class AdaptiveResult:
             "additive": self.additive,
             "candidates": list(self.candidates),
             "rereads": self.rereads,
+            "repeatability": None if self.repeatability is None else self.repeatability.as_dict(),
             "rounds": [
                 {
                     "patches": s.patches,
                     "chosen": s.chosen,
                     "cv_mean_dE2000": round(s.chosen_dE, 4),
+                    "noise_dE2000": _rounded(s.noise_dE),
+                    "model_dE2000": _rounded(s.model_dE),
                     "candidates": {k: round(v, 4) for k, v in s.candidates.items()},
                     "measuring_time_s": round(s.measuring_time_s, 2),
                 }
                 for s in self.steps
             ],
         }
+
+
+def _rounded(value: float) -> float | None:
+    """Round for JSON; NaN (not known) becomes ``None``."""
+    return None if value != value else round(value, 4)

@@ -76,8 +76,8 @@ def test_an_additive_display_stops_at_the_target_after_a_few_dozen_patches() -> 
     fit = np.array([r == "fit" for r in result.roles])
     assert result.additive and "lut" not in result.candidates
     assert result.stopped_because.startswith("target reached")
-    assert 22 <= fit.sum() <= 48
-    assert result.steps[-1].chosen_dE <= 0.35
+    assert 24 <= fit.sum() <= 48  # the start set and white and grey read again
+    assert result.steps[-1].model_dE <= 0.35
     assert (~fit).sum() == 16  # the verification set, after the fit set
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -87,7 +87,7 @@ def test_an_additive_display_stops_at_the_target_after_a_few_dozen_patches() -> 
 
 def test_a_non_additive_display_grows_the_plan_for_the_lut() -> None:
     read, elapsed = simulated_measure("woled")
-    spec = AdaptiveSpec(accuracy_dE=0.05, max_patches=60, verification=0)
+    spec = AdaptiveSpec(accuracy_dE=None, max_patches=60, verification=0)
     result = measure_adaptively(spec, read, elapsed_s=elapsed)
     assert not result.additive and "lut" in result.candidates
     assert result.notes and "do not add" in result.notes[0]
@@ -103,7 +103,7 @@ def test_a_non_additive_display_grows_the_plan_for_the_lut() -> None:
 
 def test_time_and_patch_budgets_stop_the_run() -> None:
     read, elapsed = simulated_measure("crosstalk")
-    spec = AdaptiveSpec(accuracy_dE=0.01, time_budget_s=25.0, verification=0)
+    spec = AdaptiveSpec(accuracy_dE=None, time_budget_s=25.0, verification=0)
     result = measure_adaptively(spec, read, elapsed_s=elapsed)
     assert result.stopped_because.startswith("time budget")
     per_patch_s = elapsed() / len(result.RGB)
@@ -116,7 +116,7 @@ def test_time_and_patch_budgets_stop_the_run() -> None:
 
 def test_a_fixed_model_is_the_only_candidate() -> None:
     read, elapsed = simulated_measure("ips")
-    spec = AdaptiveSpec(accuracy_dE=0.01, max_patches=40, verification=0)
+    spec = AdaptiveSpec(accuracy_dE=None, max_patches=40, verification=0)
     result = measure_adaptively(spec, read, elapsed_s=elapsed, model="matrix-gamma")
     assert result.candidates == ("matrix-gamma",)
     assert {s.chosen for s in result.steps} == {"matrix-gamma"}
@@ -144,8 +144,8 @@ def adaptive_settings(tmp_path: Path, **extra) -> RunSpecs:
 
 def test_a_glitch_is_read_again_and_both_readings_are_journalled(tmp_path: Path) -> None:
     display, meter, generator = make_simulation("ips", seed=2)
-    glitching = GlitchAt(meter, {25: 2.0})  # the third patch after the start set's fit
-    settings = adaptive_settings(tmp_path, accuracy=0.2)
+    glitching = GlitchAt(meter, {25: 2.0})  # the first patch after the start set's fit
+    settings = adaptive_settings(tmp_path, accuracy=None, time_budget_s=1000.0, patches=36)
     devices = Devices(generator, glitching, display.clock)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -165,7 +165,9 @@ def test_a_glitch_is_read_again_and_both_readings_are_journalled(tmp_path: Path)
 
 
 def test_an_interrupted_adaptive_run_resumes_from_its_journal(tmp_path: Path) -> None:
-    settings = adaptive_settings(tmp_path, sim_stop_after=30, accuracy=0.2)
+    settings = adaptive_settings(
+        tmp_path, sim_stop_after=30, accuracy=None, time_budget_s=1000.0, patches=40
+    )
     with pytest.raises(CalibError, match="Resume with"):
         measure(settings)
     journal = tmp_path / "a.journal.ti3"
@@ -239,4 +241,4 @@ def test_an_interrupted_measure_says_to_resume_with_measure(tmp_path: Path) -> N
         "measure", "--resume", "m.journal.ti3", "-o", "m.ti3", cwd=tmp_path
     )
     assert resumed.returncode == 0, resumed.stderr
-    assert "Adaptive       22 patches fitted" in resumed.stdout
+    assert "Adaptive       24 patches fitted" in resumed.stdout
