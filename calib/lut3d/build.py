@@ -268,6 +268,40 @@ def _vcgt(spec: LUT3DSpec, display: ProfileColour) -> NDArray[np.float64] | None
     return np.asarray(curves, dtype=np.float64)
 
 
+class _NearestClip:
+    """The display's own clip of colours (its inverse into the RGB cube), remembered.
+
+    The numerical inverse of a LUT profile is the costly step: the RGB found for the
+    colours that keep this clip are not searched for a second time.
+    """
+
+    def __init__(self, display: ProfileColour) -> None:
+        self.display = display
+        self.RGB = np.zeros((0, 3))
+        self.XYZ = np.zeros((0, 3))
+
+    def __call__(self, XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
+        self.RGB = np.clip(self.display.PCS_to_RGB(XYZ)[0], 0.0, 1.0)
+        self.XYZ = self.display.RGB_to_PCS(self.RGB)
+        return self.XYZ
+
+
+def _display_RGB(
+    display: ProfileColour, XYZ: NDArray[np.float64], nearest: _NearestClip
+) -> NDArray[np.float64]:
+    """Return the display RGB of mapped PCS colours, reusing the clip's own RGB."""
+    RGB = np.empty_like(XYZ)
+    known = np.zeros(len(XYZ), dtype=bool)
+    if len(nearest.XYZ):
+        lookup = {row.tobytes(): i for i, row in enumerate(nearest.XYZ)}
+        index = np.array([lookup.get(row.tobytes(), -1) for row in XYZ])
+        known = index >= 0
+        RGB[known] = nearest.RGB[index[known]]
+    if not known.all():
+        RGB[~known] = np.clip(display.PCS_to_RGB(XYZ[~known])[0], 0.0, 1.0)
+    return RGB
+
+
 def build_lut3d(spec: LUT3DSpec, clock: Callable[[], float] = time.perf_counter) -> LUT3DBuild:
     """Return the LUT ``spec`` asks for; raise :class:`CalibError` for bad input."""
     started = clock()
@@ -285,16 +319,16 @@ def build_lut3d(spec: LUT3DSpec, clock: Callable[[], float] = time.perf_counter)
     XYZ = source.to_XYZ(from_range(code, spec.input_range)) @ to_display.T
     inverse = np.linalg.inv(to_display)
     ends = PCS_to_Oklab(display.RGB_to_PCS(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])))
+    nearest = _NearestClip(display)
     mapped, outside = map_gamut(
         XYZ,
         display_inside,
         spec.gamut,
         source_inside=lambda pcs: source.inside(pcs @ inverse.T),
         neutral_L=(float(ends[0, 0]), float(ends[1, 0])),
-        nearest=lambda pcs: display.RGB_to_PCS(display.PCS_to_RGB(pcs)[0]),
+        nearest=nearest,
     )
-    RGB, _ = display.PCS_to_RGB(mapped)
-    RGB = np.clip(RGB, 0.0, 1.0)
+    RGB = _display_RGB(display, mapped, nearest)
     if vcgt is not None:
         from drivers.curves import apply_curves
 

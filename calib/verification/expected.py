@@ -53,6 +53,12 @@ _SNAP = 2e-5
 #: Gauss-Newton steps of the numerical inverse (each a forward pass and a Jacobian).
 _INVERSE_ITERATIONS = 30
 
+#: A patch of the numerical inverse this close (ΔE*ab) has converged and stops iterating.
+_CONVERGED_DE = 1e-6
+
+#: Damping past which a Gauss-Newton step no longer moves a patch (it stops iterating).
+_GIVE_UP_DAMPING = 1e12
+
 
 def _decoded(name: str, RGB: NDArray[np.float64]) -> NDArray[np.float64]:
     """Return linear RGB of a reference space's code values (its display decoding)."""
@@ -197,45 +203,44 @@ class ProfileColour:
         return starts
 
     def _solve(self, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Damped, box-projected Gauss-Newton on ΔE*ab, every patch at once."""
+        """Damped, box-projected Gauss-Newton on ΔE*ab, every patch at once.
+
+        A patch leaves the iteration once it has converged (its ΔE*ab under
+        :data:`_CONVERGED_DE`) or its damping has grown past any useful step, so a large
+        batch (a 3-D LUT's grid) costs what its hard patches cost.
+        """
         target = _Lab(XYZ)
+        RGB = RGB.copy()
+        step_h = 1e-4
         damping = np.full(len(RGB), 1e-3)
+        active = np.arange(len(RGB))
         for _ in range(_INVERSE_ITERATIONS):
-            Lab = _Lab(self.RGB_to_PCS(RGB))
-            error = Lab - target
+            if len(active) == 0:
+                break
+            here, goal = RGB[active], target[active]
+            Lab = _Lab(self.RGB_to_PCS(here))
+            error = Lab - goal
             cost = np.sum(error**2, axis=1)
-            jacobian = self._jacobian(RGB, Lab)
+            jacobian = np.empty((len(here), 3, 3))
+            for channel in range(3):
+                h = np.where(here[:, channel] > 1 - step_h, -step_h, step_h)
+                moved = here.copy()
+                moved[:, channel] += h
+                jacobian[:, :, channel] = (_Lab(self.RGB_to_PCS(moved)) - Lab) / h[:, None]
             normal = np.einsum("nki,nkj->nij", jacobian, jacobian)
-            normal += damping[:, None, None] * np.eye(3)
+            normal += damping[active, None, None] * np.eye(3)
             gradient = np.einsum("nki,nk->ni", jacobian, error)
             step = np.linalg.solve(normal, -gradient[..., None])[..., 0]
-            trial = np.clip(RGB + step, 0.0, 1.0)
-            trial_cost = np.sum((_Lab(self.RGB_to_PCS(trial)) - target) ** 2, axis=1)
+            trial = np.clip(here + step, 0.0, 1.0)
+            trial_cost = np.sum((_Lab(self.RGB_to_PCS(trial)) - goal) ** 2, axis=1)
             better = trial_cost < cost
-            RGB = np.where(better[:, None], trial, RGB)
-            damping = np.where(better, damping * 0.3, damping * 10.0)
+            RGB[active] = np.where(better[:, None], trial, here)
+            damping[active] = np.where(better, damping[active] * 0.3, damping[active] * 10.0)
+            done = (np.where(better, trial_cost, cost) < _CONVERGED_DE**2) | (
+                damping[active] > _GIVE_UP_DAMPING
+            )
+            active = active[~done]
         return RGB
-
-    def _jacobian(self, RGB: NDArray[np.float64], Lab: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Return ∂Lab/∂RGB (N, 3, 3) by forward differences, inward at the cube's faces.
-
-        A step of 1e-4 first; where it lands on a flat stretch of the profile (16-bit
-        tables are flat near black: several codes give one colour), steps 10 and 100
-        times longer, so that the solver still sees which way the colour moves.
-        """
-        jacobian = np.zeros((len(RGB), 3, 3))
-        for channel in range(3):
-            flat = np.ones(len(RGB), dtype=bool)
-            for step_h in (1e-4, 1e-3, 1e-2):
-                h = np.where(RGB[flat, channel] > 1 - step_h, -step_h, step_h)
-                moved = RGB[flat].copy()
-                moved[:, channel] += h
-                column = (_Lab(self.RGB_to_PCS(moved)) - Lab[flat]) / h[:, None]
-                jacobian[flat, :, channel] = column
-                flat[flat] = ~np.any(column != 0, axis=1)
-                if not np.any(flat):
-                    break
-        return jacobian
 
 
 @dataclass(frozen=True, eq=False)

@@ -288,3 +288,21 @@ def test_a_65_cube_from_a_matrix_profile_takes_seconds(profiles):
     assert built.table.shape == (65, 65, 65, 3) and built.summary["entries"] == 274625
     assert built.summary["time_s"] == 1.0  # the injected clock is what the report uses
     assert np.all(np.isfinite(built.table)) and 0.0 <= built.table.min() <= built.table.max() <= 1
+
+
+def test_a_lut_profile_is_inverted_numerically(tmp_path):
+    path = tmp_path / "crosstalk.icc"
+    plan = {**SMALL_PLAN, "patches": 60}
+    with pytest.warns(Warning):  # 60 patches are few for a CLUT: the fit says so
+        run_calibration(run_specs(output=path, preset="crosstalk", model="lut", **plan))
+    built = build_lut3d(LUT3DSpec(path, size=17))
+    assert built.summary["inverse"] == "numerical (A2B0)"
+    display = ProfileColour(read_profile(path))
+    V = np.random.default_rng(5).random((1500, 3))
+    target = _target_PCS(V, built.summary["display_black_Y"])
+    _, outside = display.PCS_to_RGB(target)  # the inverse's own verdict, not the LUT's table
+    shown = display.RGB_to_PCS(LUT3D(built.table).apply(V, "tetrahedral"))
+    dE = delta_E2000(_Lab(shown), _Lab(target))
+    assert 0.5 < np.mean(~outside) < 1.0
+    assert dE[~outside].mean() < 0.5 and np.percentile(dE[~outside], 95) < 1.5, dE.mean()
+    assert np.percentile(dE[outside], 95) < 6.0
