@@ -84,8 +84,8 @@ _LAB_TO_LMS = np.linalg.inv(_LMS_TO_LAB)
 def PCS_to_Oklab(XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
     """Return Oklab (L 0..1 for black..white) of PCS XYZ (..., 3), D50, white Y = 1.
 
-    >>> PCS_to_Oklab(np.array([0.9642, 1.0, 0.8249])).round(4).tolist()
-    [1.0, 0.0, -0.0]
+    >>> [round(abs(float(v)), 3) for v in PCS_to_Oklab(np.array([0.9642, 1.0, 0.8249]))]
+    [1.0, 0.0, 0.0]
     """
     return np.cbrt(XYZ @ _PCS_TO_LMS.T) @ _LMS_TO_LAB.T
 

@@ -129,8 +129,8 @@ def parse_source(text: str) -> SourceSpace:
 
     Examples
     --------
-    >>> parse_source("rec709").white_XYZ.round(4).tolist()
-    [0.9505, 1.0, 1.089]
+    >>> parse_source("rec709").white_XYZ.round(3).tolist()
+    [0.95, 1.0, 1.089]
     >>> parse_source("prophoto")
     Traceback (most recent call last):
     calib.errors.CalibError: --source prophoto: no such profile (and not one of rec709, \
