@@ -1,11 +1,13 @@
-"""The HTML verification report: one self-contained file, no script, no external resource.
+"""The HTML verification report: one self-contained file, no external resource.
 
 :func:`write_html_report` writes a :class:`~calib.verification.report.VerificationReport`
 as one HTML file (written atomically): inline CSS, inline SVG charts
 (:mod:`calib.verification.svg`), system fonts only. From the top: the verdict and the
 headline figures, the criteria, ΔE per patch with the expected and measured colours side
 by side (CIELAB → sRGB for the screen), the grey balance and the tone curve, the
-calibration (when there is one), the xy diagram, and the raw data.
+calibration (when there is one), the xy diagram and the gamut in 3-D (when the gamut
+section carries the surfaces: a canvas and its inline script, :mod:`calib.gamut.view3d_html`,
+the report's only script), and the raw data.
 """
 
 from __future__ import annotations
@@ -305,10 +307,16 @@ def _gamut(report: VerificationReport) -> str:
         reference_name=gamut.reference_name,
         white_xy=gamut.display_white_xy,
     )
+    view = ""
+    if gamut.surfaces is not None:
+        from calib.gamut.view3d_html import view3d_fragment
+
+        display, reference = gamut.surfaces
+        view = view3d_fragment(display, reference, element_id="gamut3d")
     return (
         f'<section><h2>Gamut</h2><div class="charts"><figure>{diagram}<figcaption>CIE 1931 '
         f"xy: the display's primaries (solid) against {escape(gamut.reference_name)} (dashed), "
-        "inside the spectral locus.</figcaption></figure></div></section>"
+        f"inside the spectral locus.</figcaption></figure>{view}</div></section>"
     )
 
 

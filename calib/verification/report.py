@@ -115,6 +115,9 @@ class GamutSection:
     reference_name: str
     reference_xy: tuple[tuple[float, float], ...]
     display_white_xy: tuple[float, float] | None = None
+    #: The display's and the reference's gamut surfaces in CIELAB, for the HTML report's
+    #: 3-D view (:mod:`calib.gamut.view3d`); not part of the JSON.
+    surfaces: Any = field(default=None, compare=False, repr=False)
 
     def to_json(self) -> dict[str, Any]:
         """Return the section as plain JSON values."""
@@ -315,7 +318,13 @@ def gamut_section(colour: ProfileColour, against: str) -> GamutSection:
     display = tuple((float(x), float(y)) for x, y in xy_from_XYZ(primaries))
     reference = tuple((float(x), float(y)) for x, y in np.asarray(space.primaries))
     white_xy = xy_from_XYZ(white)
-    return GamutSection(display, space.name, reference, (float(white_xy[0]), float(white_xy[1])))
+    from calib.gamut.view3d import display_surface, reference_surface
+
+    title = colour.profile.description or colour.name
+    surfaces = (display_surface(colour.RGB_to_PCS, title), reference_surface(name))
+    return GamutSection(
+        display, space.name, reference, (float(white_xy[0]), float(white_xy[1])), surfaces
+    )
 
 
 def _fmt(value: float | None, digits: int = 2) -> str:
