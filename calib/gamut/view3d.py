@@ -60,7 +60,7 @@ def cube_face_grids(points_per_edge: int = VIEW_POINTS_PER_EDGE) -> NDArray[np.f
     """Return the RGB cube's six faces as grids, ``(6, n, n, 3)`` on [0, 1].
 
     >>> grids = cube_face_grids(3)
-    >>> grids.shape, grids[1, :, :, 0].min()
+    >>> grids.shape, float(grids[1, :, :, 0].min())
     ((6, 3, 3, 3), 1.0)
     """
     n = int(points_per_edge)
