@@ -83,7 +83,6 @@ def test_the_reference_surface_is_its_colourspace_in_cielab():
 def test_the_profile_surface_is_the_gamut_the_report_measures():
     """Display P3 read by LittleCMS from ArgyllCMS's profile, against colour-science's P3."""
     from calib.gamut import gamut_report
-
     from calib.verification.expected import reference_RGB_to_PCS
 
     display = profile_surface(_profile("DisplayP3.icm"))
