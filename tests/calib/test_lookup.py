@@ -314,3 +314,17 @@ def test_a_profile_that_is_not_rgb_is_refused(profiles, tmp_path):
     result = run_calib_in_process("lookup", str(path), "--rgb", "1,1,1")
     assert result.returncode == 1
     assert "not an RGB profile" in result.stderr and result.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize("space", ["XYZ", "xyY", "Lab", "LCh"])
+def test_to_prints_the_space_asked_for(profiles, space):
+    path = str(profiles["lut-v2"])
+    text = run_calib_in_process("lookup", path, "--rgb", "255,128,0", "--to", space)
+    assert text.returncode == 0, text.stderr
+    row = _lookup_json(path, "--rgb", "255,128,0")["results"][0]
+    printed = text.stdout.split(f"-> {space} ")[1].split(" |")[0].split()
+    assert [float(v) for v in printed] == pytest.approx(row["relative"][space], abs=1e-5)
+    L, C, h = row["relative"]["LCh"]
+    _, a, b = row["relative"]["Lab"]
+    assert (C, h) == pytest.approx((np.hypot(a, b), np.degrees(np.arctan2(b, a)) % 360))
+    assert 30 < h < 90  # orange
