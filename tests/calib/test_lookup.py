@@ -328,3 +328,17 @@ def test_to_prints_the_space_asked_for(profiles, space):
     _, a, b = row["relative"]["Lab"]
     assert (C, h) == pytest.approx((np.hypot(a, b), np.degrees(np.arctan2(b, a)) % 360))
     assert 30 < h < 90  # orange
+
+
+def test_a_lut_profile_with_no_flat_table_round_trips_everywhere(tmp_path):
+    """A 17³ A2B0 with identity curves (not additive): codes near black come back too."""
+    from profiles.icc import write_profile
+    from tests.calib.test_verification_figures import _lut_profile
+
+    path = write_profile(_lut_profile(), tmp_path / "lut17.icc")
+    rng = np.random.default_rng(5)
+    RGB = np.vstack([_grid_RGB(), rng.random((100, 3)) * 0.02])
+    forward = _rows(path, "--rgb", RGB, "--scale", "1")
+    back = _rows(path, "--xyz", [r["relative"]["XYZ"] for r in forward], "--scale", "1")
+    assert all(r["in_gamut"] for r in back)
+    assert np.abs(np.array([r["RGB"] for r in back]) - RGB).max() <= CODE_16
