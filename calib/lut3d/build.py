@@ -30,7 +30,14 @@ from calib.lut3d.gamut_map import (
     map_gamut,
     surface_table_boundary,
 )
-from calib.lut3d.spaces import SourceSpace, adaptation_to_PCS, from_range, parse_source, to_range
+from calib.lut3d.spaces import (
+    SourceSpace,
+    adaptation_to_PCS,
+    from_range,
+    parse_source,
+    read_RGB_profile,
+    to_range,
+)
 from calib.lut3d.tone import DisplayTone, Tone, decode, parse_lut_tone
 from calib.verification.expected import ProfileColour
 
@@ -106,14 +113,7 @@ def _check_spec(spec: LUT3DSpec) -> None:
 
 
 def _display_colour(path: Path) -> ProfileColour:
-    from profiles.icc import read_profile
-
-    if not path.exists():
-        raise CalibError(f"{path}: no such profile")
-    profile = read_profile(path)
-    if profile.colour_space != "RGB ":
-        space = profile.colour_space.strip() or "?"
-        raise CalibError(f"{path}: colour space {space!r}, not an RGB display profile")
+    profile = read_RGB_profile(path, str(path))
     colour = ProfileColour(profile, name=str(path))
     if not colour.is_lut and np.linalg.cond(profile.colorants_D50) > _MAX_CONDITION:
         raise CalibError(

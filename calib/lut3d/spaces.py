@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.errors import CalibError
+from profiles.icc.profile import ICCProfile
 
 __all__ = [
     "RANGE_NAMES",
@@ -22,6 +23,7 @@ __all__ = [
     "SourceSpace",
     "from_range",
     "parse_source",
+    "read_RGB_profile",
     "to_range",
 ]
 
@@ -82,16 +84,23 @@ def _named(name: str) -> SourceSpace:
     return SourceSpace(name, matrix, white)
 
 
-def _profile_source(path: Path) -> SourceSpace:
-    from calib.verification.expected import ProfileColour
+def read_RGB_profile(path: Path, what: str, missing: str = "") -> ICCProfile:
+    """Read an RGB profile; a missing file or another colour space is a one-line error."""
     from profiles.icc import read_profile
 
     if not path.exists():
-        raise CalibError(f"--source {path}: no such profile (and not one of {_names()})")
+        raise CalibError(f"{what}: no such profile{missing}")
     profile = read_profile(path)
     if profile.colour_space != "RGB ":
         space = profile.colour_space.strip() or "?"
-        raise CalibError(f"--source {path}: colour space {space!r}, not RGB: a video source is RGB")
+        raise CalibError(f"{what}: colour space {space!r}, not RGB")
+    return profile
+
+
+def _profile_source(path: Path) -> SourceSpace:
+    from calib.verification.expected import ProfileColour
+
+    profile = read_RGB_profile(path, f"--source {path}", f" (and not one of {_names()})")
     colour = ProfileColour(profile, name=f"--source {path}")
     white = colour.white_XYZ()
     matrix = None

@@ -89,12 +89,12 @@ srgb, pq, pq:clip, pq:rolloff or native
         return fixed[word]
     kind, sep, value = word.partition(":")
     if sep and kind in ("gamma", "bt1886"):
-        try:
-            exponent = float(value)
-        except ValueError:
-            exponent = math.nan
-        if not (math.isfinite(exponent) and 0.5 <= exponent <= 5.0):
-            raise CalibError(f"--tone {text}: the exponent must be 0.5..5")
+        from calib.calibration.targets import parse_tone
+
+        try:  # the exponent as calib calibrate's --tone gamma:G checks it
+            exponent = parse_tone(f"gamma:{value}").value or math.nan
+        except CalibError:
+            raise CalibError(f"--tone {text}: the exponent must be 0.5..5") from None
         label = f"gamma {exponent:g}" if kind == "gamma" else f"BT.1886 ({exponent:g})"
         return Tone(kind, exponent, label)
     raise CalibError(f"--tone {text}: not a tone curve: give {TONE_HELP}")

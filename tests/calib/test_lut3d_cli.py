@@ -81,7 +81,7 @@ def _refusals(profile: Path, folder: Path) -> list[tuple[list[str], str]]:
         ([p, "-o", out, "--source", str(folder / "grey.icc")], "'GRAY', not RGB"),
         ([p, "-o", out, "--size", "200"], "--size 200: size 200 is over the maximum 129"),
         ([str(folder / "singular.icc"), "-o", out], "cannot be inverted"),
-        ([str(folder / "grey.icc"), "-o", out], "not an RGB display profile"),
+        ([str(folder / "grey.icc"), "-o", out], "grey.icc: colour space 'GRAY', not RGB"),
         ([p, "-o", out, "--source", p, "--tone", "bt1886"], "leave --tone out"),
         ([p, "-o", out, "--tone", "hlg"], "--tone hlg: not a tone curve"),
         ([p, "-o", out, "--source", "prophoto"], "--source prophoto: no such profile"),
