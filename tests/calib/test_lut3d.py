@@ -306,3 +306,28 @@ def test_a_lut_profile_is_inverted_numerically(tmp_path):
     assert 0.5 < np.mean(~outside) < 1.0
     assert dE[~outside].mean() < 0.5 and np.percentile(dE[~outside], 95) < 1.5, dE.mean()
     assert np.percentile(dE[outside], 95) < 6.0
+
+
+def test_native_tone_passes_the_displays_own_grey_through(profiles):
+    built = build_lut3d(LUT3DSpec(profiles["ips"], tone="native", size=17))
+    display = ProfileColour(read_profile(profiles["ips"]))
+    grey = np.linspace(0.0, 1.0, 17)
+    sent = built.table[np.arange(17), np.arange(17), np.arange(17)]
+    shown_Y = display.RGB_to_PCS(sent)[:, 1]
+    own_Y = display.RGB_to_PCS(np.repeat(grey[:, None], 3, axis=1))[:, 1]
+    np.testing.assert_allclose(shown_Y[1:], own_Y[1:], rtol=2e-3)
+    bt1886 = build_lut3d(LUT3DSpec(profiles["ips"], size=17))
+    assert np.abs(bt1886.table - built.table).max() > 0.01  # another tone, another LUT
+
+
+def test_absolute_intent_keeps_the_source_white_unscaled(profiles):
+    built = build_lut3d(LUT3DSpec(profiles["warm"], intent="absolute", size=9))
+    assert built.summary["white_scale"] == 1.0
+    assert built.out_of_gamut[-1, -1, -1]  # D65 at the warm display's full luminance: outside
+    relative = build_lut3d(LUT3DSpec(profiles["warm"], white="source", size=9))
+    assert relative.out_of_gamut[-1, -1, -1] == np.False_
+    # below white both show the same colour, the scaled one dimmer by the white's scale
+    display = ProfileColour(read_profile(profiles["warm"]))
+    mid_abs = display.RGB_to_PCS(built.table[4, 4, 4])
+    mid_rel = display.RGB_to_PCS(relative.table[4, 4, 4])
+    np.testing.assert_allclose(mid_rel, relative.summary["white_scale"] * mid_abs, rtol=2e-3)
