@@ -1,6 +1,9 @@
-"""Colour-science glue: CIELAB relative to a white, ΔE2000, chromaticity, CCT.
+"""CIELAB relative to a white, ΔE2000, chromaticity, CCT: in plain numpy, no colour-science.
 
-Every function calls colour-science in its default "Reference" scale.
+These run in every fit and every report, and importing colour-science (which imports
+matplotlib) costs about as much as the rest of ``calib profile``'s start-up; each function
+is tested equal to colour-science's (``tests/calib/test_colorimetry_fast.py``), in its
+default "Reference" scale.
 """
 
 from __future__ import annotations
@@ -31,15 +34,13 @@ def XYZ_to_Lab_relative(XYZ: ArrayLike, white_XYZ: ArrayLike) -> NDArray[np.floa
     """Convert XYZ to CIELAB with ``white_XYZ`` as the reference white.
 
     ``XYZ`` and ``white_XYZ`` share one scale (e.g. both cd/m²); the result has
-    L* in [0, 100] for colours between black and the white.
+    L* in [0, 100] for colours between black and the white. As colour-science's
+    ``XYZ_to_Lab(XYZ / Y_w, XYZ_to_xy(white_XYZ))``.
     """
-    import colour
-
-    XYZ = np.asarray(XYZ, dtype=float)
-    white_XYZ = np.asarray(white_XYZ, dtype=float)
+    XYZ = np.asarray(XYZ, dtype=np.float64)
+    white_XYZ = np.asarray(white_XYZ, dtype=np.float64)
     Y_w = white_XYZ[..., 1:2]
-    illuminant_xy = colour.XYZ_to_xy(white_XYZ)
-    return np.asarray(colour.XYZ_to_Lab(XYZ / Y_w, illuminant_xy), dtype=np.float64)
+    return np.asarray(XYZ_to_Lab_fast(XYZ / Y_w, white_XYZ / Y_w), dtype=np.float64)
 
 
 _EPSILON = (6.0 / 29.0) ** 3
@@ -62,10 +63,53 @@ def XYZ_to_Lab_fast(XYZ: NDArray[np.float64], white_XYZ: NDArray[np.float64]) ->
 
 
 def delta_E2000(Lab_1: ArrayLike, Lab_2: ArrayLike) -> NDArray[np.float64]:
-    """Return CIEDE2000 differences between two CIELAB arrays (..., 3)."""
-    import colour
+    """Return CIEDE2000 differences between two CIELAB arrays (..., 3).
 
-    return np.asarray(colour.delta_E(Lab_1, Lab_2, method="CIE 2000"), dtype=float)
+    The formula of CIE 142-2001 as Sharma, Wu and Dalal (2005) state it, with their hue
+    conventions where a chroma is 0 (as colour-science's ``delta_E_CIE2000``).
+
+    >>> round(float(delta_E2000([50.0, 2.6772, -79.7751], [50.0, 0.0, -82.7485])), 4)
+    2.0425
+    """
+    Lab_1 = np.asarray(Lab_1, dtype=np.float64)
+    Lab_2 = np.asarray(Lab_2, dtype=np.float64)
+    L_1, a_1, b_1 = Lab_1[..., 0], Lab_1[..., 1], Lab_1[..., 2]
+    L_2, a_2, b_2 = Lab_2[..., 0], Lab_2[..., 1], Lab_2[..., 2]
+    C_bar_7 = (0.5 * (np.hypot(a_1, b_1) + np.hypot(a_2, b_2))) ** 7
+    G = 0.5 * (1.0 - np.sqrt(C_bar_7 / (C_bar_7 + 25.0**7)))
+    a_p_1, a_p_2 = (1.0 + G) * a_1, (1.0 + G) * a_2
+    C_p_1, C_p_2 = np.hypot(a_p_1, b_1), np.hypot(a_p_2, b_2)
+    h_p_1 = np.where((b_1 == 0) & (a_p_1 == 0), 0.0, np.degrees(np.arctan2(b_1, a_p_1)) % 360)
+    h_p_2 = np.where((b_2 == 0) & (a_p_2 == 0), 0.0, np.degrees(np.arctan2(b_2, a_p_2)) % 360)
+    C_p_product = C_p_1 * C_p_2
+    delta_h = h_p_2 - h_p_1
+    delta_h = np.where(
+        delta_h > 180, delta_h - 360, np.where(delta_h < -180, delta_h + 360, delta_h)
+    )
+    delta_h = np.where(C_p_product == 0, 0.0, delta_h)
+    delta_H = 2.0 * np.sqrt(C_p_product) * np.sin(np.radians(delta_h / 2.0))
+    h_sum, h_gap = h_p_1 + h_p_2, np.abs(h_p_1 - h_p_2)
+    h_bar = np.where(
+        C_p_product == 0,
+        h_sum,
+        np.where(h_gap <= 180, h_sum / 2, np.where(h_sum < 360, h_sum + 360, h_sum - 360) / 2),
+    )
+    T = (
+        1.0
+        - 0.17 * np.cos(np.radians(h_bar - 30))
+        + 0.24 * np.cos(np.radians(2 * h_bar))
+        + 0.32 * np.cos(np.radians(3 * h_bar + 6))
+        - 0.20 * np.cos(np.radians(4 * h_bar - 63))
+    )
+    C_bar_p = 0.5 * (C_p_1 + C_p_2)
+    R_C = 2.0 * np.sqrt(C_bar_p**7 / (C_bar_p**7 + 25.0**7))
+    L_bar_2 = (0.5 * (L_1 + L_2) - 50.0) ** 2
+    S_L = 1.0 + 0.015 * L_bar_2 / np.sqrt(20.0 + L_bar_2)
+    S_C = 1.0 + 0.045 * C_bar_p
+    S_H = 1.0 + 0.015 * C_bar_p * T
+    R_T = -np.sin(np.radians(60.0 * np.exp(-(((h_bar - 275.0) / 25.0) ** 2)))) * R_C
+    dL, dC, dH = (L_2 - L_1) / S_L, (C_p_2 - C_p_1) / S_C, delta_H / S_H
+    return np.asarray(np.sqrt(dL**2 + dC**2 + dH**2 + R_T * dC * dH), dtype=np.float64)
 
 
 def delta_E_statistics(delta_E: ArrayLike) -> dict[str, float]:
@@ -96,14 +140,14 @@ def _locus_facets() -> NDArray[np.float64]:
 
     The locus of colour's CIE 1931 2° observer, 360-830 nm, closed by the purple line;
     (a, b) is each facet's outward unit normal, so a·x + b·y + c is the distance
-    outside it.
+    outside it. Built from the hull's corners, stored in :mod:`calib.locus`
+    (generated from colour-science's observer, and tested against it).
     """
-    import colour
     from scipy.spatial import ConvexHull
 
-    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
-    locus = np.asarray(colour.XYZ_to_xy(cmfs.values), dtype=np.float64)
-    facets = ConvexHull(locus).equations
+    from calib.locus import LOCUS_HULL_xy
+
+    facets = ConvexHull(np.array(LOCUS_HULL_xy, dtype=np.float64)).equations
     facets.setflags(write=False)
     return facets
 
@@ -126,9 +170,14 @@ def xy_outside_locus(xy: ArrayLike) -> NDArray[np.float64]:
 
 
 def CCT_K(XYZ: ArrayLike) -> float:
-    """Return the correlated colour temperature of XYZ, K (Ohno 2013)."""
-    import colour
+    """Return the correlated colour temperature of XYZ, K (Robertson 1968; NaN off its table).
 
-    xy = xy_from_XYZ(XYZ)
-    uv = colour.xy_to_UCS_uv(xy)
-    return float(colour.temperature.uv_to_CCT_Ohno2013(uv)[0])
+    Robertson's isotemperature lines (:func:`calib.commands.read.xy_to_CCT_Robertson1968`)
+    agree with colour-science's Ohno (2013) to about 1 K at display whites, and need no
+    Planckian table computed from the observer at every report.
+    """
+    from calib.commands.read import xy_to_CCT_Robertson1968
+
+    x, y = (float(v) for v in xy_from_XYZ(XYZ))
+    value = xy_to_CCT_Robertson1968(x, y)
+    return float("nan") if value is None else float(value)

@@ -1,20 +1,21 @@
 """The reference colourspaces a gamut is compared with, in the ICC PCS.
 
-The reference gamuts are built from colour-science's ``RGB_COLOURSPACES``:
-each space's RGB-to-XYZ matrix at its native white, adapted to the ICC D50
-PCS white (0.9642, 1, 0.8249) with Bradford, as an ICC profile of that space
-would store it.
+The reference gamuts are built from the spaces' primaries and whites, as
+colour-science's ``RGB_COLOURSPACES`` has them (:data:`REFERENCE_SPACES`, tested
+equal to it): each space's RGB-to-XYZ matrix at its native white, adapted to the
+ICC D50 PCS white (0.9642, 1, 0.8249) with Bradford, as an ICC profile of that
+space would store it.
 
 Naming and parsing the references imports no numpy (the command line builds
-its help text and checks ``--vs`` with them); numpy and colour-science are
-imported when a matrix is first asked for.
+its help text and checks ``--vs`` with them); numpy is imported when a matrix
+is first asked for, and colour-science only for :func:`reference_colourspace`.
 """
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Iterable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 from calib.errors import CalibError
 
@@ -25,11 +26,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "REFERENCE_COLOURSPACES",
+    "REFERENCE_SPACES",
+    "ReferenceSpace",
     "cube_corners",
     "matrix_reference_RGB_to_PCS",
     "parse_references",
     "reference_colourspace",
     "reference_gamut_XYZ",
+    "reference_space",
 ]
 
 #: Reference name (as the command line takes it) -> colour-science ``RGB_COLOURSPACES`` key.
@@ -39,6 +43,34 @@ REFERENCE_COLOURSPACES: dict[str, str] = {
     "adobe-rgb": "Adobe RGB (1998)",
     "rec2020": "ITU-R BT.2020",
     "dci-p3": "DCI-P3",
+}
+
+
+class ReferenceSpace(NamedTuple):
+    """A reference space's title, primaries and white, CIE 1931 xy."""
+
+    name: str
+    primaries: tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
+    whitepoint: tuple[float, float]
+
+
+_D65_xy = (0.3127, 0.3290)
+
+#: Reference name -> its colour-science title, red/green/blue primaries and white, xy.
+REFERENCE_SPACES: dict[str, ReferenceSpace] = {
+    "srgb": ReferenceSpace("sRGB", ((0.64, 0.33), (0.30, 0.60), (0.15, 0.06)), _D65_xy),
+    "display-p3": ReferenceSpace(
+        "Display P3", ((0.680, 0.320), (0.265, 0.690), (0.150, 0.060)), _D65_xy
+    ),
+    "adobe-rgb": ReferenceSpace(
+        "Adobe RGB (1998)", ((0.64, 0.33), (0.21, 0.71), (0.15, 0.06)), _D65_xy
+    ),
+    "rec2020": ReferenceSpace(
+        "ITU-R BT.2020", ((0.708, 0.292), (0.170, 0.797), (0.131, 0.046)), _D65_xy
+    ),
+    "dci-p3": ReferenceSpace(
+        "DCI-P3", ((0.680, 0.320), (0.265, 0.690), (0.150, 0.060)), (0.314, 0.351)
+    ),
 }
 
 
@@ -90,19 +122,25 @@ def reference_colourspace(name: str) -> RGB_Colourspace:
     return colour.RGB_COLOURSPACES[REFERENCE_COLOURSPACES[parse_references([name])[0]]]
 
 
+def reference_space(name: str) -> ReferenceSpace:
+    """Return a reference's title, primaries and white (no colour-science import)."""
+    return REFERENCE_SPACES[parse_references([name])[0]]
+
+
 @functools.cache
 def _matrix_reference(name: str) -> NDArray[np.float64]:
-    import colour
     import numpy as np
 
     from calib.colorimetry import D50_XYZ
+    from profiles.icc.build import matrix_adaptation_Bradford
 
-    space = reference_colourspace(name)
-    white_XYZ = colour.xy_to_XYZ(space.whitepoint)
-    RGB_to_XYZ = colour.normalised_primary_matrix(space.primaries, space.whitepoint)
-    adaptation = colour.adaptation.matrix_chromatic_adaptation_VonKries(
-        white_XYZ, D50_XYZ, transform="Bradford"
-    )
+    space = reference_space(name)
+    # the normalised primary matrix: the primaries' XYZ (Y = 1) scaled to sum to the white
+    xy = np.array([*space.primaries, space.whitepoint], dtype=np.float64)
+    XYZ = np.column_stack([xy[:, 0] / xy[:, 1], np.ones(4), (1 - xy.sum(axis=1)) / xy[:, 1]])
+    primaries_XYZ, white_XYZ = XYZ[:3].T, XYZ[3]
+    RGB_to_XYZ = primaries_XYZ * np.linalg.solve(primaries_XYZ, white_XYZ)
+    adaptation = matrix_adaptation_Bradford(white_XYZ, D50_XYZ)
     matrix = np.asarray(adaptation @ RGB_to_XYZ, dtype=np.float64)
     matrix.setflags(write=False)
     return matrix

@@ -55,8 +55,8 @@ from calib.gamut.mesh import (
 from calib.gamut.references import (
     cube_corners,
     parse_references,
-    reference_colourspace,
     reference_gamut_XYZ,
+    reference_space,
 )
 from calib.gamut.volume import RTOL_EXACT, volume_Lab_polytope, volume_Lab_polytopes_intersection
 
@@ -127,18 +127,14 @@ def _monotone_channels(profile: Profile) -> bool:
 
 def _adaptation_to_absolute(profile: Profile) -> NDArray[np.float64]:
     """The matrix from PCS XYZ back to the display's own (absolute) XYZ."""
-    import colour
+    from profiles.icc.build import matrix_adaptation_Bradford
 
     chad = profile.read_chromatic_adaptation()
     if chad is not None:
         return np.asarray(np.linalg.inv(chad), dtype=np.float64)
     white = profile.read_XYZ_tag("wtpt")
     if profile.version < 4 and white is not None and white[1] > 0:
-        return np.asarray(
-            colour.adaptation.matrix_chromatic_adaptation_VonKries(
-                D50_XYZ, white / white[1], transform="Bradford"
-            )
-        )
+        return matrix_adaptation_Bradford(D50_XYZ, white / white[1])
     return np.eye(3)
 
 
@@ -153,8 +149,7 @@ class _Chromaticities:
 
 
 def _display_chromaticities(profile: Profile) -> _Chromaticities:
-    import colour
-
+    from calib.colorimetry import xy_from_XYZ
     from profiles.lcms import transform_RGB_to_XYZ
 
     colorants = profile.read_colorants_XYZ()
@@ -168,8 +163,8 @@ def _display_chromaticities(profile: Profile) -> _Chromaticities:
     primaries_XYZ = (to_absolute @ colorants).T
     white_XYZ = to_absolute @ D50_XYZ
     return _Chromaticities(
-        white_xy=np.asarray(colour.XYZ_to_xy(white_XYZ)).tolist(),
-        primaries_xy=np.asarray(colour.XYZ_to_xy(primaries_XYZ)),
+        white_xy=xy_from_XYZ(white_XYZ).tolist(),
+        primaries_xy=xy_from_XYZ(primaries_XYZ),
         source=source,
     )
 
@@ -228,9 +223,7 @@ def _reference_volume(name: str, rtol: float) -> float:
 
 def _reference_row(name: str, display: _DisplayGamut, rtol: float) -> dict[str, Any]:
     """Return one reference's entry of the report."""
-    import colour
-
-    space = reference_colourspace(name)
+    space = reference_space(name)
     reference_volume = _reference_volume(name, rtol)
     inside = display.volume_inside(reference_gamut_XYZ(name), rtol)
     primaries = display.chromaticities.primaries_xy
@@ -242,12 +235,19 @@ def _reference_row(name: str, display: _DisplayGamut, rtol: float) -> dict[str, 
         "relative_volume_percent": 100.0 * display.volume / reference_volume,
         "xy_coverage_percent": triangle_coverage(primaries, reference_primaries),
         "upvp_coverage_percent": triangle_coverage(
-            colour.xy_to_Luv_uv(primaries), colour.xy_to_Luv_uv(reference_primaries)
+            _xy_to_upvp(primaries), _xy_to_upvp(reference_primaries)
         ),
         "volume_cubic_lab": reference_volume,
         "primaries_xy": reference_primaries.tolist(),
         "white_xy": np.asarray(space.whitepoint, dtype=np.float64).tolist(),
     }
+
+
+def _xy_to_upvp(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """CIE 1976 u′v′ of CIE 1931 xy (colour-science's ``xy_to_Luv_uv``)."""
+    x, y = xy[..., 0], xy[..., 1]
+    denominator = -2.0 * x + 12.0 * y + 3.0
+    return np.stack([4.0 * x / denominator, 9.0 * y / denominator], axis=-1)
 
 
 def gamut_report(
@@ -298,8 +298,6 @@ def gamut_report(
     profiles.lcms.LittleCMSError
         LittleCMS rejects the profile (a :class:`profiles.errors.FileFormatError`).
     """
-    import colour
-
     names = parse_references(references)
     if method is not None and method not in GAMUT_METHODS:
         raise CalibError(f"unknown gamut method {method!r}; valid: {', '.join(GAMUT_METHODS)}")
@@ -321,9 +319,7 @@ def gamut_report(
         "volume_relative_to_srgb": display.volume / _reference_volume("srgb", rtol),
         "white_xy": display.chromaticities.white_xy,
         "primaries_xy": dict(zip(("red", "green", "blue"), primaries.tolist())),
-        "primaries_upvp": dict(
-            zip(("red", "green", "blue"), np.asarray(colour.xy_to_Luv_uv(primaries)).tolist())
-        ),
+        "primaries_upvp": dict(zip(("red", "green", "blue"), _xy_to_upvp(primaries).tolist())),
         "primaries_source": display.chromaticities.source,
         "references": rows,
     }

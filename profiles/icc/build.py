@@ -18,10 +18,16 @@ __all__ = [
     "DEFAULT_COPYRIGHT",
     "build_display_profile",
     "build_lut_display_profile",
+    "matrix_adaptation_Bradford",
     "matrix_chad_Bradford",
 ]
 
 DEFAULT_COPYRIGHT = "No copyright claimed. Created with tristim."
+
+#: The Bradford cone response matrix (ICC.1:2010 Annex E.3, colour-science's ``CAT_BRADFORD``).
+_BRADFORD = np.array(
+    [[0.8951, 0.2664, -0.1614], [-0.7502, 1.7135, 0.0367], [0.0389, -0.0685, 1.0296]]
+)
 
 #: Colorant matrices with a larger condition number are taken as singular.
 _MAX_CONDITION = 1e8
@@ -54,18 +60,28 @@ def matrix_chad_Bradford(white_XYZ: ArrayLike) -> NDArray[np.float64]:
 
     References
     ----------
-    ICC.1:2010 Annex E.3 (linearized Bradford); computed with colour-science's
+    ICC.1:2010 Annex E.3 (linearized Bradford), as colour-science's
     ``matrix_chromatic_adaptation_VonKries(..., transform="Bradford")``.
     """
-    import colour
-
     white = _finite_array(white_XYZ, (3,), "white_XYZ")
-    return np.asarray(
-        colour.adaptation.matrix_chromatic_adaptation_VonKries(
-            white, D50_XYZ, transform="Bradford"
-        ),
-        dtype=np.float64,
-    )
+    return matrix_adaptation_Bradford(white, D50_XYZ)
+
+
+def matrix_adaptation_Bradford(source_XYZ: ArrayLike, target_XYZ: ArrayLike) -> NDArray:
+    """Return the linearised Bradford matrix ``M`` with ``M @ source_XYZ = target_XYZ``.
+
+    The von Kries scaling in Bradford's cone space, ``B⁻¹ · diag(B·target / B·source) · B``
+    (colour-science's ``matrix_chromatic_adaptation_VonKries(..., "Bradford")``, here in
+    numpy so that writing a profile imports no colour-science).
+
+    >>> M = matrix_adaptation_Bradford([0.9505, 1.0, 1.089], [0.9642, 1.0, 0.8249])
+    >>> (M @ [0.9505, 1.0, 1.089]).round(4).tolist()
+    [0.9642, 1.0, 0.8249]
+    """
+    source = np.asarray(source_XYZ, dtype=np.float64)
+    target = np.asarray(target_XYZ, dtype=np.float64)
+    scale = (_BRADFORD @ target) / (_BRADFORD @ source)
+    return np.asarray(np.linalg.inv(_BRADFORD) @ (scale[:, None] * _BRADFORD), dtype=np.float64)
 
 
 def build_display_profile(
