@@ -211,7 +211,6 @@ class ProfileColour:
         """
         target = _Lab(XYZ)
         RGB = RGB.copy()
-        step_h = 1e-4
         damping = np.full(len(RGB), 1e-3)
         active = np.arange(len(RGB))
         for _ in range(_INVERSE_ITERATIONS):
@@ -221,12 +220,7 @@ class ProfileColour:
             Lab = _Lab(self.RGB_to_PCS(here))
             error = Lab - goal
             cost = np.sum(error**2, axis=1)
-            jacobian = np.empty((len(here), 3, 3))
-            for channel in range(3):
-                h = np.where(here[:, channel] > 1 - step_h, -step_h, step_h)
-                moved = here.copy()
-                moved[:, channel] += h
-                jacobian[:, :, channel] = (_Lab(self.RGB_to_PCS(moved)) - Lab) / h[:, None]
+            jacobian = self._jacobian(here, Lab)
             normal = np.einsum("nki,nkj->nij", jacobian, jacobian)
             normal += damping[active, None, None] * np.eye(3)
             gradient = np.einsum("nki,nk->ni", jacobian, error)
@@ -241,6 +235,28 @@ class ProfileColour:
             )
             active = active[~done]
         return RGB
+
+    def _jacobian(self, RGB: NDArray[np.float64], Lab: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return ∂Lab/∂RGB (N, 3, 3) by forward differences, inward at the cube's faces.
+
+        A step of 1e-4 first; where it lands on a flat stretch of the profile (16-bit
+        tables are flat near black: several codes give one colour), steps 10 and 100
+        times longer, so that the solver still sees which way the colour moves (without
+        them the RGB round trip of a LUT profile near black is 1577 codes off, not 478).
+        """
+        jacobian = np.zeros((len(RGB), 3, 3))
+        for channel in range(3):
+            flat = np.ones(len(RGB), dtype=bool)
+            for step_h in (1e-4, 1e-3, 1e-2):
+                h = np.where(RGB[flat, channel] > 1 - step_h, -step_h, step_h)
+                moved = RGB[flat].copy()
+                moved[:, channel] += h
+                column = (_Lab(self.RGB_to_PCS(moved)) - Lab[flat]) / h[:, None]
+                jacobian[flat, :, channel] = column
+                flat[flat] = ~np.any(column != 0, axis=1)
+                if not np.any(flat):
+                    break
+        return jacobian
 
 
 @dataclass(frozen=True, eq=False)
