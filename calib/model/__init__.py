@@ -35,8 +35,10 @@ __all__ = [
 ]
 
 #: Model name (as on the command line) → ``"module:function"`` that fits it, simplest
-#: first (``auto`` tries them in this order). Each function takes ``(RGB, XYZ_cd_m2, *,
-#: white_XYZ_cd_m2=None, ...)`` and returns a :class:`DisplayModel`.
+#: first (``auto`` tries them in this order; ``lut-para``, a ``lut`` whose base has nine
+#: curve parameters where the ``lut``'s shapers have 36, before the ``lut``). Each
+#: function takes ``(RGB, XYZ_cd_m2, *, white_XYZ_cd_m2=None, ...)`` and returns a
+#: :class:`DisplayModel`.
 DISPLAY_MODEL_METHODS: dict[str, str] = {
     "matrix-gamma": "calib.model.matrix:fit_matrix_gamma",
     "matrix-gog-shared": "calib.model.matrix:fit_matrix_gog_shared",
@@ -44,6 +46,7 @@ DISPLAY_MODEL_METHODS: dict[str, str] = {
     "matrix-gog": "calib.model.matrix:fit_matrix_gog",
     "matrix-para": "calib.model.matrix:fit_matrix_para",
     "matrix-shaper": "calib.model.matrix:fit_matrix_shaper",
+    "lut-para": "calib.model.lut:fit_lut_para",
     "lut": "calib.model.lut:fit_lut",
 }
 

@@ -39,6 +39,7 @@ if TYPE_CHECKING:
 __all__ = [
     "INTERACTION_TERM_COUNT",
     "MatrixDisplayModel",
+    "fit_interaction_para",
     "fit_interaction_shaper",
     "fit_matrix_gamma",
     "fit_matrix_gog",
@@ -412,3 +413,12 @@ def fit_interaction_shaper(
         white_XYZ_cd_m2,
         interactions=True,
     )
+
+
+def fit_interaction_para(
+    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+) -> tuple[MatrixDisplayModel, NDArray[np.float64]]:
+    """Fit per-channel linear-toe curves plus the interaction terms (see
+    :func:`fit_interaction_shaper`): the ``lut-para`` model's base, nine curve parameters
+    where the shaper has 36."""
+    return _fit(para_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2, interactions=True)

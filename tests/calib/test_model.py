@@ -232,7 +232,8 @@ def fitted_models():
 @pytest.mark.parametrize("method", list(DISPLAY_MODEL_METHODS))
 def test_every_fitted_model_meets_the_display_model_contract(fitted_models, method):
     model = fitted_models[method]
-    expected = calib.model.LutDisplayModel if method == "lut" else calib.model.MatrixDisplayModel
+    lut = method.startswith("lut")
+    expected = calib.model.LutDisplayModel if lut else calib.model.MatrixDisplayModel
     assert type(model) is expected
     assert isinstance(model, DisplayModel) and isinstance(model, XYZPredictor)
     assert model.method == method

@@ -58,7 +58,13 @@ for Observational Data* (1990), ch. 4 (leave-one-out for linear smoothers).
 
 from __future__ import annotations
 
-from calib.model.lut.fit import DEFAULT_GRID_POINTS, LUT_FEW_PATCHES, LUT_MIN_PATCHES, fit_lut
+from calib.model.lut.fit import (
+    DEFAULT_GRID_POINTS,
+    LUT_FEW_PATCHES,
+    LUT_MIN_PATCHES,
+    fit_lut,
+    fit_lut_para,
+)
 from calib.model.lut.inverse import B2A_GRID_POINTS, inverse_lut
 from calib.model.lut.model import LutDisplayModel
 
@@ -69,5 +75,6 @@ __all__ = [
     "LUT_MIN_PATCHES",
     "LutDisplayModel",
     "fit_lut",
+    "fit_lut_para",
     "inverse_lut",
 ]

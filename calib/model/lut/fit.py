@@ -16,7 +16,9 @@ from calib.model.lut.model import LutDisplayModel
 from calib.model.matrix import (
     INTERACTION_TERM_COUNT,
     MatrixDisplayModel,
+    fit_interaction_para,
     fit_interaction_shaper,
+    fit_matrix_para,
     fit_matrix_shaper,
     interaction_terms,
 )
@@ -24,7 +26,13 @@ from calib.model.readings import finite_readings, reference_white
 from profiles.icc.clut import tetrahedral_weights
 from profiles.icc.curves import TabulatedCurve
 
-__all__ = ["DEFAULT_GRID_POINTS", "LUT_FEW_PATCHES", "LUT_MIN_PATCHES", "fit_lut"]
+__all__ = ["DEFAULT_GRID_POINTS", "LUT_FEW_PATCHES", "LUT_MIN_PATCHES", "fit_lut", "fit_lut_para"]
+
+#: The base's curve family → (its additive fit, its fit with the interaction terms).
+_BASES = {
+    "shaper": (fit_matrix_shaper, fit_interaction_shaper),
+    "para": (fit_matrix_para, fit_interaction_para),
+}
 
 #: Below this many distinct patches :func:`fit_lut` refuses (CalibError). The base carries
 #: the non-additive terms and the correction is regularised toward zero, so a few patches
@@ -70,22 +78,27 @@ def _check_inputs(
 
 
 def _fit_base(
-    RGB: NDArray[np.float64], XYZ: NDArray[np.float64], white: NDArray[np.float64]
+    RGB: NDArray[np.float64],
+    XYZ: NDArray[np.float64],
+    white: NDArray[np.float64],
+    base: str = "shaper",
 ) -> tuple[MatrixDisplayModel, NDArray[np.float64] | None, list[str]]:
     """Return the base's matrix-shaper, its interaction matrix (None: none), and its notes.
 
     The interaction terms are left out only where white and the secondaries measured are
     the sums of their primaries: on an additive display they would follow the noise of
     the few white readings (on ``ips`` they took a 159-patch plan from 0.147 to 0.184
-    ΔE2000 against the truth). Without the patches to tell, the terms stay in.
+    ΔE2000 against the truth). Without the patches to tell, the terms stay in. ``base``
+    names the curves' family (a key of :data:`_BASES`).
     """
+    additive_fit, interaction_fit = _BASES[base]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FitWarning)
         if is_additive(RGB, XYZ, unknown=False):
-            shaper = fit_matrix_shaper(RGB, XYZ, white_XYZ_cd_m2=white)
+            shaper = additive_fit(RGB, XYZ, white_XYZ_cd_m2=white)
             interaction = None
         else:
-            shaper, interaction = fit_interaction_shaper(RGB, XYZ, white_XYZ_cd_m2=white)
+            shaper, interaction = interaction_fit(RGB, XYZ, white_XYZ_cd_m2=white)
     notes = [f"lut base: {w.message}" for w in caught if issubclass(w.category, FitWarning)]
     return shaper, interaction, notes
 
@@ -137,6 +150,7 @@ def fit_lut(
     *,
     white_XYZ_cd_m2: ArrayLike | None = None,
     grid_points: int = DEFAULT_GRID_POINTS,
+    base: str = "shaper",
 ) -> LutDisplayModel:
     """Fit the non-additive ``lut`` model: a base with interaction terms plus a CLUT correction.
 
@@ -150,6 +164,9 @@ def fit_lut(
         default.
     grid_points
         CLUT nodes per axis, 5 to 13 (the fit's unknowns are 3·g³).
+    base
+        The base's tone curves: ``"shaper"`` (12-knot shapers) or ``"para"`` (power
+        curves with a linear toe, :func:`fit_lut_para`).
 
     Returns
     -------
@@ -182,9 +199,11 @@ def fit_lut(
     >>> model.method, model.grid_points, round(float(model.white_XYZ_cd_m2[1]), 1)
     ('lut', 9, 114.1)
     """
+    if base not in _BASES:
+        raise CalibError(f"unknown lut base {base!r}: choose one of {', '.join(_BASES)}")
     RGB, XYZ, white, notes = _check_inputs(RGB, XYZ_cd_m2, white_XYZ_cd_m2, grid_points)
     Y_w = float(white[1])
-    shaper, interaction, base_notes = _fit_base(RGB, XYZ, white)
+    shaper, interaction, base_notes = _fit_base(RGB, XYZ, white, base)
     notes.extend(base_notes)
     terms = np.zeros((3, INTERACTION_TERM_COUNT)) if interaction is None else interaction
     curves = a_curves(shaper)
@@ -210,4 +229,23 @@ def fit_lut(
         ),
         notes=tuple(notes),
         interaction=interaction,
+        method="lut" if base == "shaper" else f"lut-{base}",
+    )
+
+
+def fit_lut_para(
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    *,
+    white_XYZ_cd_m2: ArrayLike | None = None,
+    grid_points: int = DEFAULT_GRID_POINTS,
+) -> LutDisplayModel:
+    """Fit the ``lut-para`` model: :func:`fit_lut` on a base of linear-toe curves.
+
+    Nine curve parameters instead of the shaper's 36, so a small chart of a panel whose
+    channels follow the IEC 61966-2-1 shape determines the base; the CLUT correction
+    takes up what the curves miss.
+    """
+    return fit_lut(
+        RGB, XYZ_cd_m2, white_XYZ_cd_m2=white_XYZ_cd_m2, grid_points=grid_points, base="para"
     )
