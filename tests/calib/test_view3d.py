@@ -10,10 +10,17 @@ under test) that turns it.
 
 from __future__ import annotations
 
+import base64
+import contextlib
 import dataclasses
+import io
+import json
+import os
 import re
+import select
 import shutil
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -148,19 +155,8 @@ def _dom(page: Path, profile_dir: Path) -> str:
     return result.stdout
 
 
-_DRAG = """<script>
-(function () {
-  var canvas = document.querySelector("canvas"), box = canvas.getBoundingClientRect();
-  var x = box.left + 100, y = box.top + 100;
-  canvas.dispatchEvent(new PointerEvent("pointerdown", {clientX: x, clientY: y, bubbles: true}));
-  window.dispatchEvent(new PointerEvent("pointermove", {clientX: x + 150, clientY: y + 40}));
-  window.dispatchEvent(new PointerEvent("pointerup", {clientX: x + 150, clientY: y + 40}));
-})();
-</script>"""
-
-
 @pytest.mark.parametrize("width", [1280, 390])
-def test_chromium_draws_the_page_offline_and_a_drag_turns_it(browser, tmp_path, width):
+def test_chromium_draws_the_page_offline(browser, tmp_path, width):
     page = _page(tmp_path)
     shot = tmp_path / "still.png"
     stderr, requested = _chromium(page, shot, width, tmp_path / "profile")
@@ -169,20 +165,147 @@ def test_chromium_draws_the_page_offline_and_a_drag_turns_it(browser, tmp_path, 
     distinct, white_share = _distinct_colours(shot)
     assert distinct > 200 and white_share < 0.97
     angle = f'data-angle="{DEFAULT_ANGLE[0]:.0f},{DEFAULT_ANGLE[1]:.0f}"'
-    assert angle in _dom(page, tmp_path / "dom")
-    dragged = tmp_path / "dragged.html"
-    dragged.write_text(page.read_text(encoding="utf-8").replace("</body>", _DRAG + "</body>"))
-    turned = tmp_path / "turned.png"
-    stderr, requested = _chromium(dragged, turned, width, tmp_path / "profile2")
-    assert _console(stderr) == [] and requested == []
-    dom = _dom(dragged, tmp_path / "dom2")
-    # 150 px right and 40 down at 0.01 rad a pixel: 86° and 23° more
-    assert 'data-angle="31,48"' in dom and angle not in dom
-    from PIL import Image
+    assert angle in _dom(page, tmp_path / "dom")  # the script ran to its end
 
-    with Image.open(shot) as a, Image.open(turned) as b:
-        before, after = np.asarray(a.convert("RGB")), np.asarray(b.convert("RGB"))
-    assert np.mean(np.any(before != after, axis=-1)) > 0.02  # the picture moved
+
+#: The browser itself: Debian's ``/usr/bin/chromium`` is a script that would not pass the
+#: DevTools pipe on.
+CHROMIUM_BINARY = "/usr/lib/chromium/chromium"
+
+
+class _DevTools:
+    """Headless Chromium driven over the DevTools protocol on a pipe (its fds 3 and 4).
+
+    Mouse and key events sent this way are the browser's own input (trusted), as a
+    person's are; every event the page's session reports is kept (console, exceptions,
+    log entries, requests).
+    """
+
+    def __init__(self, profile_dir: Path, width: int) -> None:
+        to_browser, self._writer = os.pipe()
+        self._reader, from_browser = os.pipe()
+
+        def pipes() -> None:  # in the child: fd 3 reads our commands, fd 4 writes answers
+            inherited = os.dup(to_browser), os.dup(from_browser)
+            os.dup2(inherited[0], 3)
+            os.dup2(inherited[1], 4)
+
+        self._browser = subprocess.Popen(
+            [CHROMIUM_BINARY, "--headless", "--disable-gpu", "--no-sandbox", "--no-first-run",
+             f"--user-data-dir={profile_dir}", "--host-resolver-rules=MAP * ~NOTFOUND",
+             "--remote-debugging-pipe", f"--window-size={width},900", "about:blank"],
+            preexec_fn=pipes, close_fds=False, stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        os.close(to_browser)
+        os.close(from_browser)
+        self._buffer, self._id, self.events = b"", 0, []
+        target = self.send("Target.createTarget", {"url": "about:blank"})["targetId"]
+        attached = self.send("Target.attachToTarget", {"targetId": target, "flatten": True})
+        self.session = attached["sessionId"]
+        for domain in ("Runtime", "Page", "Network", "Log"):
+            self.send(f"{domain}.enable", session=True)
+
+    def send(self, method: str, params: dict | None = None, session: bool = False) -> dict:
+        self._id += 1
+        message = {"id": self._id, "method": method, "params": params or {}}
+        if session:
+            message["sessionId"] = self.session
+        os.write(self._writer, json.dumps(message).encode() + b"\0")
+        number = self._id
+        answer = self.wait(lambda m: m.get("id") == number)
+        assert "error" not in answer, answer
+        return answer["result"]
+
+    def wait(self, wanted, timeout_s: float = 30.0) -> dict:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            while b"\0" in self._buffer:
+                raw, self._buffer = self._buffer.split(b"\0", 1)
+                message = json.loads(raw)
+                if "method" in message:
+                    self.events.append(message)
+                if wanted(message):
+                    return message
+            left = deadline - time.monotonic()
+            ready, _, _ = select.select([self._reader], [], [], max(left, 0.0))
+            assert ready, "Chromium did not answer in time"
+            chunk = os.read(self._reader, 1 << 20)
+            assert chunk, "Chromium closed the pipe"
+            self._buffer += chunk
+
+    def open(self, page: Path) -> None:
+        self.send("Page.navigate", {"url": page.as_uri()}, session=True)
+        self.wait(lambda m: m.get("method") == "Page.loadEventFired")
+
+    def evaluate(self, expression: str):
+        params = {"expression": expression, "returnByValue": True}
+        return self.send("Runtime.evaluate", params, session=True)["result"].get("value")
+
+    def screenshot(self) -> np.ndarray:
+        from PIL import Image
+
+        data = base64.b64decode(self.send("Page.captureScreenshot", session=True)["data"])
+        with Image.open(io.BytesIO(data)) as image:
+            return np.asarray(image.convert("RGB"))
+
+    def mouse(self, kind: str, x: float, y: float, buttons: int) -> None:
+        params = {"type": kind, "x": x, "y": y, "button": "left", "buttons": buttons}
+        self.send("Input.dispatchMouseEvent", {**params, "clickCount": 1}, session=True)
+
+    def key(self, key: str, code: int) -> None:
+        for kind in ("keyDown", "keyUp"):
+            params = {"type": kind, "key": key, "code": key, "windowsVirtualKeyCode": code}
+            self.send("Input.dispatchKeyEvent", params, session=True)
+
+    def close(self) -> None:
+        with contextlib.suppress(OSError, AssertionError):
+            self.send("Browser.close")
+        try:
+            self._browser.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            self._browser.kill()
+            self._browser.wait()
+        os.close(self._writer)
+        os.close(self._reader)
+
+
+@pytest.mark.parametrize("width", [1280, 390])
+def test_a_mouse_drag_and_the_arrow_keys_turn_the_view(browser, tmp_path, width):
+    page = _page(tmp_path)
+    tools = _DevTools(tmp_path / "profile", width)
+    try:
+        tools.open(page)
+        angle = "document.querySelector('canvas').getAttribute('data-angle')"
+        assert tools.evaluate(angle) == f"{DEFAULT_ANGLE[0]:.0f},{DEFAULT_ANGLE[1]:.0f}"
+        box = tools.evaluate(
+            "(function () { var b = document.querySelector('canvas').getBoundingClientRect();"
+            " return [b.left, b.top, b.width, b.height]; })()"
+        )
+        before = tools.screenshot()
+        x, y = box[0] + box[2] / 2, box[1] + box[3] / 2
+        tools.mouse("mousePressed", x, y, 1)
+        for step in range(1, 6):  # 150 px right and 40 px down, in five moves
+            tools.mouse("mouseMoved", x + 30 * step, y + 8 * step, 1)
+        tools.mouse("mouseReleased", x + 150, y + 40, 0)
+        assert tools.evaluate(angle) == "31,48"  # at 0.01 rad a pixel: 86° and 23° more
+        after = tools.screenshot()
+        assert np.mean(np.any(before != after, axis=-1)) > 0.02  # the picture moved
+        tools.evaluate("document.querySelector('canvas').focus()")
+        tools.key("ArrowRight", 39)
+        assert tools.evaluate(angle) == "37,48"  # 0.1 rad more
+        methods = {event["method"] for event in tools.events}
+        assert "Page.loadEventFired" in methods  # the session's events are seen at all
+        quiet = {"Runtime.consoleAPICalled", "Runtime.exceptionThrown", "Log.entryAdded"}
+        assert not methods & quiet, [e for e in tools.events if e["method"] in quiet]
+        requested = [
+            e["params"]["request"]["url"]
+            for e in tools.events
+            if e["method"] == "Network.requestWillBeSent"
+        ]
+        assert requested == [page.as_uri()]  # the page itself, nothing else
+    finally:
+        tools.close()
 
 
 def test_a_script_error_in_the_page_is_seen(browser, tmp_path):
@@ -193,6 +316,14 @@ def test_a_script_error_in_the_page_is_seen(browser, tmp_path):
     broken.write_text(text.replace('{"n":', '{"n"::', 1))
     stderr, _ = _chromium(broken, tmp_path / "b.png", 800, tmp_path / "profile")
     assert any("SyntaxError" in line for line in _console(stderr))
+    tools = _DevTools(tmp_path / "profile2", 800)  # and so does the DevTools session
+    try:
+        tools.open(broken)
+        tools.evaluate("1")  # every event of the load has arrived before this answer
+        thrown = [e for e in tools.events if e["method"] == "Runtime.exceptionThrown"]
+        assert "SyntaxError" in json.dumps(thrown)
+    finally:
+        tools.close()
 
 
 def test_the_verification_report_embeds_the_view(browser, tmp_path):
