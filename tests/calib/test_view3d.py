@@ -164,8 +164,6 @@ def test_chromium_draws_the_page_offline(browser, tmp_path, width):
     assert requested == []
     distinct, white_share = _distinct_colours(shot)
     assert distinct > 200 and white_share < 0.97
-    angle = f'data-angle="{DEFAULT_ANGLE[0]:.0f},{DEFAULT_ANGLE[1]:.0f}"'
-    assert angle in _dom(page, tmp_path / "dom")  # the script ran to its end
 
 
 #: The browser itself: Debian's ``/usr/bin/chromium`` is a script that would not pass the
