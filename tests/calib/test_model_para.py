@@ -139,3 +139,48 @@ def profile_adapted(XYZ, model):
         white, D50_XYZ, transform="Bradford"
     )
     return XYZ @ cat.T
+
+
+def toe_crosstalk_display(RGB):
+    """sRGB-shaped channels with mild crosstalk: d'_i = d_i·(1 − Σ_j K_ij d_j)."""
+    K = np.array([[0.0, 0.02, 0.01], [0.015, 0.0, 0.02], [0.01, 0.025, 0.0]])
+    d = (toe_display(RGB, [(2.35, 0.055, 0.04), (2.4, 0.055, 0.04045), (2.45, 0.05, 0.042)], 0.0)
+         @ np.linalg.inv(M_SRGB_CD_M2).T)  # fmt: skip
+    d = d * (1.0 - d @ K.T)
+    return d @ M_SRGB_CD_M2.T + 0.2 * np.array([0.95, 1.0, 1.09])
+
+
+def relative_Lab(XYZ, white):
+    return XYZ_to_Lab_relative(profile_adapted_to(XYZ / white[1], white / white[1]), D50_XYZ)
+
+
+def profile_adapted_to(XYZ, white):
+    import colour
+
+    cat = colour.adaptation.matrix_chromatic_adaptation_VonKries(
+        white, D50_XYZ, transform="Bradford"
+    )
+    return XYZ @ cat.T
+
+
+@pytest.mark.lcms
+def test_the_lut_on_linear_toe_curves_wins_on_a_small_chart_of_such_a_panel(rng):
+    RGB = small_chart(rng, 24)
+    XYZ = toe_crosstalk_display(RGB) * (1 + rng.normal(0, 0.002, RGB.shape))
+    E = np.random.default_rng(8).random((1000, 3))
+    truth = toe_crosstalk_display(E)
+    truth_Lab = relative_Lab(truth, toe_crosstalk_display(np.ones((1, 3)))[0])
+    errors = {}
+    for method in ("lut", "lut-para"):
+        model = fit_display_model(RGB, XYZ, method=method)
+        assert model.method == method
+        errors[method] = delta_E2000(
+            relative_Lab(model.XYZ_cd_m2(E), model.white_XYZ_cd_m2), truth_Lab
+        ).mean()
+    assert errors["lut-para"] < 0.8 * errors["lut"], errors
+    # its profile is the model, as LittleCMS reads it (the same A2B encoding as the lut)
+    data = model.to_icc_profile(description="lut-para", version=2).to_bytes()
+    Lab_lcms = lcms.transform_RGB_to_Lab(data, E)
+    assert (
+        delta_E2000(Lab_lcms, relative_Lab(model.XYZ_cd_m2(E), model.white_XYZ_cd_m2)).mean() < 0.02
+    )
