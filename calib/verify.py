@@ -221,15 +221,20 @@ def simplest_not_worse(
     of that mean and :data:`AUTO_FLOOR_DE`: the one-standard-error rule on a paired
     comparison, so the margin shrinks as the chart grows and the noise falls.
     """
-    means = {name: float(np.nanmean(errors)) for name, errors in heldout.items()}
+    means = {
+        name: float(np.nanmean(errors)) if np.any(np.isfinite(errors)) else np.inf
+        for name, errors in heldout.items()
+    }
     best_name = min(means, key=means.__getitem__)
     best = heldout[best_name]
     for name, errors in heldout.items():
         excess = errors - best
         excess = excess[np.isfinite(excess)]
         count = len(excess)
+        if count < 2 and name != best_name:
+            continue  # no patches to compare on: not shown to be as good
         mean = float(excess.mean()) if count else 0.0
-        se = float(excess.std(ddof=1) / np.sqrt(count)) if count > 1 else float("inf")
+        se = float(excess.std(ddof=1) / np.sqrt(count)) if count > 1 else 0.0
         margin = max(AUTO_STANDARD_ERRORS * se, AUTO_FLOOR_DE)
         if name == best_name or mean <= margin:
             break

@@ -105,3 +105,9 @@ def test_a_mildly_non_additive_display_gets_the_lut_once_it_is_measurably_better
         # 30 patches: the LUT is 0.03 better, ± 0.04: a tie, so the simplest;
         # 250: 0.016 better, measurably
         assert choice.method == expected, choice.reason
+
+
+def test_a_candidate_without_a_finite_score_is_never_the_best(rng):
+    heldout = held_out(rng, 30, excess_mean=0.2, excess_sd=0.05)
+    heldout = {"broken": np.full(30, np.nan), **heldout}
+    assert simplest_not_worse(heldout)[0] == "complex"
