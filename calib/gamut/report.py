@@ -216,8 +216,22 @@ def _measure_display(
 # --------------------------------------------------------------------------- the report
 
 
+#: The reference gamuts' CIELAB volumes at :data:`RTOL_EXACT`, as ``volume_Lab_polytope``
+#: integrates them (every report needs sRGB's and Rec. 2020's, a few tenths of a second
+#: each); ``tests/calib/test_colorimetry_fast.py`` integrates them again and compares.
+REFERENCE_VOLUMES_EXACT: dict[str, float] = {
+    "srgb": 833136.0472984565,
+    "display-p3": 1233280.011023028,
+    "adobe-rgb": 1208970.5811854738,
+    "rec2020": 1856965.520776622,
+    "dci-p3": 1175376.4603580253,
+}
+
+
 @functools.cache
 def _reference_volume(name: str, rtol: float) -> float:
+    if rtol == RTOL_EXACT and name in REFERENCE_VOLUMES_EXACT:
+        return REFERENCE_VOLUMES_EXACT[name]
     return volume_Lab_polytope(reference_gamut_XYZ(name), rtol)
 
 

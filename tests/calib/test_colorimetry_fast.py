@@ -18,6 +18,7 @@ from calib.gamut.references import (
     matrix_reference_RGB_to_PCS,
     reference_colourspace,
 )
+from calib.gamut.report import REFERENCE_VOLUMES_EXACT
 from calib.locus import LOCUS_HULL_xy
 from profiles.icc.build import matrix_adaptation_Bradford, matrix_chad_Bradford
 from tests.helpers import run_calib_in_process
@@ -90,6 +91,16 @@ def test_bradford_and_the_reference_spaces_are_colour_sciences() -> None:
             colour.xy_to_XYZ(theirs.whitepoint), [0.9642, 1.0, 0.8249], transform="Bradford"
         ) @ colour.normalised_primary_matrix(theirs.primaries, theirs.whitepoint)
         assert np.abs(matrix_reference_RGB_to_PCS(name) - expected).max() < 1e-12
+
+
+def test_the_stored_reference_volumes_are_the_integrals() -> None:
+    from calib.gamut.references import reference_gamut_XYZ
+    from calib.gamut.volume import RTOL_EXACT, volume_Lab_polytope
+
+    assert set(REFERENCE_VOLUMES_EXACT) == set(REFERENCE_COLOURSPACES)
+    for name, volume in REFERENCE_VOLUMES_EXACT.items():
+        integrated = volume_Lab_polytope(reference_gamut_XYZ(name), RTOL_EXACT)
+        assert volume == pytest.approx(integrated, rel=1e-12), name
 
 
 @pytest.mark.parametrize("CCT", [2700, 4000, 5000, 6500, 7500, 9300])
