@@ -208,7 +208,7 @@ class CalibrationSpec:
     tone: str = "gamma-advertised:2.2"
     black_output: float = 1.0
     calibration_accuracy: float = 0.5
-    calibration_budget: int = 39
+    calibration_budget: int = 28
 
     def target(self) -> Target:
         """Return the parsed target (a :class:`calib.errors.CalibError` for a bad one)."""

@@ -101,17 +101,22 @@ def _max_luminance(model: XYZPredictor, direction: NDArray[np.float64], top_cd_m
     return low
 
 
-def resolve_target(model: XYZPredictor, target: Target) -> ResolvedTarget:
+def resolve_target(
+    model: XYZPredictor, target: Target, *, black_XYZ_cd_m2: ArrayLike | None = None
+) -> ResolvedTarget:
     """Return the target in this display's numbers, clipped to what it can show.
 
     A white outside the display's gamut moves toward the native white until it is
     inside; a luminance above what the display reaches at that white is lowered to it.
-    Each clip adds a note (the report prints them).
+    Each clip adds a note (the report prints them). The black is ``black_XYZ_cd_m2``
+    (the measured one), or the model's.
     """
     from calib.colorimetry import xy_from_XYZ
 
     native_white = np.asarray(model.white_XYZ_cd_m2, dtype=np.float64)
-    black = np.asarray(model.XYZ_cd_m2(np.zeros(3)), dtype=np.float64).reshape(3)
+    if black_XYZ_cd_m2 is None:
+        black_XYZ_cd_m2 = model.XYZ_cd_m2(np.zeros(3))
+    black = np.asarray(black_XYZ_cd_m2, dtype=np.float64).reshape(3)
     native_xy = xy_from_XYZ(native_white)
     notes: list[str] = []
     wanted = native_xy if target.white.xy is None else np.asarray(target.white.xy)

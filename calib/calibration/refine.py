@@ -1,12 +1,12 @@
-"""Refining the curves by measurement: greys read through them, corrected where the model is off.
+"""Refining the curves by measurement: greys read through them, the model corrected by them.
 
-Each pass measures grey levels through the current curves. Where a reading misses its
-target, the model's error there (reading minus prediction, at the code values the curves
-sent) is kept as a correction; the correction between the measured levels is interpolated
-(monotone cubic in the share of the target luminance), and the next curves invert the
-model toward target minus correction. A pass re-measures only the levels still outside
-``accuracy_dE``; the run stops when every level is within it, or before a pass that the
-reading budget cannot pay for (the curves kept are always ones that were measured).
+Each pass measures grey levels through the current curves. Every grey read so far (the
+characterisation's and each pass's) corrects the model along the grey axis
+(:mod:`calib.calibration.corrected`: the model's error where the code values were, as a
+share of its luminance, smoothed along the axis), and the next curves invert the
+corrected model at the targets. A pass that would move no grey by more than half of
+``accuracy_dE`` is not taken; nor is one the reading budget cannot pay for. The curves
+kept are always ones that were measured.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from calib.calibration.corrected import grey_corrected
 from calib.calibration.curves import CURVE_ENTRIES, ResolvedTarget, curves_for, grey_targets
 
 if TYPE_CHECKING:
@@ -27,11 +28,12 @@ if TYPE_CHECKING:
 
 __all__ = ["REFINE_LEVELS", "GreyPass", "MeasureGreys", "Refinement", "refine", "sample_curves"]
 
-#: The grey inputs a first pass measures (8-bit code values, so every link shows them
-#: exactly): 5 % and each tenth, white three times (its reading sets the white point, and
-#: a meter's noise is largest there).
+#: The grey inputs a pass measures (8-bit code values, so every link shows them exactly):
+#: 5 %, 10 %, 15 % (the dark end, where the error changes fastest) and each tenth, white
+#: three times (its reading sets the white point, and a meter's noise is largest there).
 REFINE_LEVELS = tuple(
-    round(v * 255) / 255 for v in (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.0, 1.0)
+    round(v * 255) / 255
+    for v in (0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.0, 1.0)
 )
 
 #: Measure greys ``v`` (K,) through ``curves`` (N, 3) in pass ``index``; return XYZ (K, 3).
@@ -93,30 +95,6 @@ def _delta_E(
     return delta_E2000(XYZ_to_Lab_relative(XYZ, white), XYZ_to_Lab_relative(target, white))
 
 
-def _correction(
-    model: XYZPredictor,
-    greys: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]],
-    v: NDArray[np.float64],
-    Y_target: NDArray[np.float64],
-    Y_at: Callable[[NDArray[np.float64]], NDArray[np.float64]],
-) -> NDArray[np.float64]:
-    """The model's error (reading − prediction), as a share of the target luminance, fitted
-    by a low-order polynomial in v over every grey read so far (weighted by luminance, so
-    the noisy dark greys count less), then evaluated over ``v`` (N,) as XYZ (N, 3)."""
-    at = np.array([g[0] for g in greys])
-    sent = np.array([g[1] for g in greys])
-    read = np.array([g[2] for g in greys])
-    share = (read - model.XYZ_cd_m2(sent)) / Y_at(at)[:, None]
-    distinct = len(np.unique(at))
-    degree = min(3, distinct - 1)
-    weights = np.sqrt(Y_at(at) / float(Y_at(np.array([1.0]))[0]))
-    basis = np.vander(at, degree + 1)
-    coefficients, *_ = np.linalg.lstsq(
-        basis * weights[:, None], share * weights[:, None], rcond=None
-    )
-    return (np.vander(v, degree + 1) @ coefficients) * Y_target[:, None]
-
-
 _DIMMED = "the white measured dimmer than the model predicted"
 
 
@@ -153,57 +131,52 @@ def refine(
     measure: MeasureGreys,
     accuracy_dE: float,
     budget: int,
-    black_XYZ_cd_m2: ArrayLike,
+    start_greys: tuple[ArrayLike, ArrayLike],
     levels: tuple[float, ...] = REFINE_LEVELS,
     entries: int = CURVE_ENTRIES,
     native_Y_cd_m2: ArrayLike | None = None,
 ) -> Refinement:
     """Return curves refined by measuring greys through them (see the module notes).
 
-    ``black_XYZ_cd_m2`` is the measured black (the curves send black as it is, so its
-    reading anchors the correction at 0). ``budget`` counts the readings the passes may
-    take; a first pass needs ``len(levels)``.
+    ``start_greys`` are the code values (K, 3) and XYZ (K, 3) of greys read before (the
+    characterisation's white, black and greys), which correct ``model`` from the start.
+    ``budget`` counts the readings the passes may take; a first pass needs ``len(levels)``.
     """
     v_all = np.linspace(0.0, 1.0, entries)
-    targets = grey_targets(model, resolved, v_all, native_Y_cd_m2)
+    sent_all = np.asarray(start_greys[0], dtype=np.float64).reshape(-1, 3)
+    read_all = np.asarray(start_greys[1], dtype=np.float64).reshape(-1, 3)
+    current = grey_corrected(model, sent_all, read_all)
+    targets = grey_targets(current, resolved, v_all, native_Y_cd_m2)
     white = targets[-1]
-    curves = curves_for(model, targets)
+    curves = curves_for(current, targets)
     model_curves = curves
 
     def target_at(v: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.stack([np.interp(v, v_all, targets[:, c]) for c in range(3)], axis=-1)
 
-    def Y_at(v: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.maximum(np.interp(v, v_all, targets[:, 1]), 1e-9)
-
-    black = np.asarray(black_XYZ_cd_m2, dtype=np.float64).reshape(3)
-    greys: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = [
-        (0.0, np.zeros(3), black)
-    ]
     passes: list[GreyPass] = []
     todo = np.array(levels, dtype=np.float64)
     readings = 0
     while readings + len(todo) <= budget:
         XYZ = np.asarray(measure(todo, curves, len(passes) + 1), dtype=np.float64).reshape(-1, 3)
         readings += len(todo)
-        sent = sample_curves(curves, todo)
-        greys.extend((float(v), d, r) for v, d, r in zip(todo, sent, XYZ, strict=True))
+        sent_all = np.vstack([sent_all, sample_curves(curves, todo)])
+        read_all = np.vstack([read_all, XYZ])
         delta_E = _delta_E(XYZ, target_at(todo), white)
         passes.append(GreyPass(len(passes) + 1, todo, XYZ, target_at(todo), delta_E))
-        correction = _correction(model, greys, v_all, targets[:, 1], Y_at)
-        scale = _white_scale(model, targets[-1] - correction[-1], resolved)
+        current = grey_corrected(model, sent_all, read_all)
+        scale = _white_scale(current, targets[-1], resolved)
         if scale < 1.0:  # the display's white is dimmer than the model said: aim lower
             resolved = dataclasses.replace(
                 resolved,
                 white_cd_m2=resolved.white_cd_m2 * scale,
                 notes=(*_without_dimmed(resolved.notes), _dimmed_note(resolved, scale)),
             )
-            targets = grey_targets(model, resolved, v_all, native_Y_cd_m2)
-            correction = _correction(model, greys, v_all, targets[:, 1], Y_at)
-        corrected = curves_for(model, targets - correction)
+        targets = grey_targets(current, resolved, v_all, native_Y_cd_m2)
+        corrected = curves_for(current, targets)
         moved = _delta_E(
-            model.XYZ_cd_m2(sample_curves(corrected, todo)),
-            model.XYZ_cd_m2(sample_curves(curves, todo)),
+            current.XYZ_cd_m2(sample_curves(corrected, todo)),
+            current.XYZ_cd_m2(sample_curves(curves, todo)),
             white,
         )
         if float(np.max(moved)) < 0.5 * accuracy_dE or readings + len(todo) > budget:

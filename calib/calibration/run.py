@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from calib.calibration.corrected import grey_corrected
 from calib.calibration.curves import CURVE_ENTRIES, ResolvedTarget, levels_kept, resolve_target
 from calib.calibration.figures import grey_figures
 from calib.calibration.refine import Refinement, refine
@@ -144,7 +145,9 @@ def run_calibration_phase(
     runner.generator = load_curves(runner.generator, None, link_bits=link_bits)
     XYZ = _read(runner, CHARACTERISATION_RGB, ids, done)
     model = fit_display_model(CHARACTERISATION_RGB, XYZ, method=CURVE_MODEL)
-    resolved = resolve_target(model, target)
+    grey = np.ptp(CHARACTERISATION_RGB, axis=1) == 0.0
+    start_greys = (CHARACTERISATION_RGB[grey], XYZ[grey])
+    resolved = resolve_target(grey_corrected(model, *start_greys), target, black_XYZ_cd_m2=XYZ[1])
     for note in resolved.notes:
         log.warning("%s", note)
     black = XYZ[1]
@@ -166,7 +169,7 @@ def run_calibration_phase(
         measure=measure,
         accuracy_dE=accuracy_dE,
         budget=budget,
-        black_XYZ_cd_m2=black,
+        start_greys=start_greys,
         entries=CURVE_ENTRIES,
     )
     runner.generator = load_curves(runner.generator, refinement.curves, link_bits=link_bits)

@@ -403,10 +403,10 @@ def calibration_options(function: F) -> F:
             click.option(
                 "--calibration-budget",
                 type=click.IntRange(min=0),
-                default=39,
+                default=28,
                 show_default=True,
                 metavar="N",
-                help="Readings the refinement passes may take (13 a pass).",
+                help="Readings the refinement passes may take (14 a pass).",
             ),
             click.option(
                 "--calibration/--no-calibration",

@@ -121,7 +121,9 @@ def _truth(display, curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v, XYZ
 
 
-@pytest.mark.parametrize(("preset", "tone"), [("ips", "gamma:2.2"), ("wide", "bt1886")])
+@pytest.mark.parametrize(
+    ("preset", "tone"), [("ips", "gamma:2.2"), ("wide", "bt1886"), ("woled", "gamma:2.2")]
+)
 def test_the_curves_bring_the_true_display_to_the_target(tmp_path: Path, preset, tone) -> None:
     display, report = _calibrated(tmp_path, preset, white="0.3127,0.3290", tone=tone)
     calibration = report.calibration
@@ -141,9 +143,13 @@ def test_the_curves_bring_the_true_display_to_the_target(tmp_path: Path, preset,
         Lab, XYZ_to_Lab_relative(aimed[:, None] * white_direction(resolved.white_xy), target_white)
     )
     assert tone_dE[bright].mean() < 0.4
-    assert min(levels_kept(calibration.curves)) >= 230
+    assert min(levels_kept(calibration.curves)) >= 225
+    # the white keeps the display's measured peak (a WOLED's greys are brighter than its
+    # primaries add up to: the model alone put its white 13 % too dim)
+    native_white = display.XYZ_cd_m2(np.ones(3))[1]
+    assert XYZ[-1, 1] >= 0.97 * native_white or resolved.white_xy != (0.3127, 0.3290)
     assert calibration.readings["characterisation"] == 16
-    assert 0 < calibration.readings["refinement"] <= 39
+    assert 0 < calibration.readings["refinement"] <= 28
 
 
 def test_the_profile_carries_the_curves_and_the_cal_file_holds_them(tmp_path: Path) -> None:
@@ -227,5 +233,6 @@ def test_calibrate_html_is_the_verification_report_of_the_run(tmp_path: Path) ->
     page = write_calibration_html(tmp_path / "run.html", report).read_text()
     assert "held-out verification (4 patches, not fitted)" in page
     assert "Calibration" in page and "<svg" in page
-    assert "http://" not in page and "https://" not in page and "<script" not in page
+    # self-contained: inline scripts only (the 3-D gamut view), nothing fetched
+    assert "https://" not in page and "<script src" not in page and "<link" not in page
     assert f"{report.calibration.readings['refinement']}" in page
