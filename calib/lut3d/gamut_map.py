@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "ANCHOR_SHARES",
     "COMPRESS_KNEE",
     "GAMUT_METHODS",
     "HUE_WEIGHT",
@@ -50,6 +51,10 @@ _BISECTION_STEPS = 30
 
 #: A colour this close to the neutral axis (Oklab chroma) is not moved along its line.
 _NEUTRAL_C = 1e-7
+
+#: Where ``clip`` also looks, on each colour's hue: toward the neutral colours this share of
+#: the way from the colour's lightness to the display's mid grey.
+ANCHOR_SHARES = (0.25, 0.5, 1.0)
 
 #: Weight of the hue difference against lightness and chroma when ``clip`` picks the nearer
 #: of its two candidates (Oklab distance).
@@ -162,23 +167,32 @@ def _largest_inside(
     inside: Inside,
     low: NDArray[np.float64],
     high: NDArray[np.float64],
+    anchor_L: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
-    """Return, per colour, the largest chroma scale s in [low, high] with (L, s·a, s·b) inside.
+    """Return, per colour, the largest s in [low, high] with its point at s inside.
 
+    The point at s is anchor + s·(Lab − anchor), the anchor the neutral colour at
+    ``anchor_L`` (by default the colour's own lightness: s scales the chroma alone).
     Bisection (the gamuts are star-shaped about the neutral axis along these lines);
     ``low`` is returned where even it is outside.
     """
+    anchor = np.zeros_like(Lab)
+    anchor[:, 0] = Lab[:, 0] if anchor_L is None else anchor_L
+    offset = Lab - anchor
+
+    def ok(s: NDArray[np.float64], rows: slice | NDArray[np.bool_]) -> NDArray[np.bool_]:
+        return inside(Oklab_to_PCS(anchor[rows] + s[:, None] * offset[rows]))
+
     low, high = low.copy(), high.copy()
-    high_inside = inside(Oklab_to_PCS(Lab * np.stack([np.ones_like(high), high, high], -1)))
+    high_inside = ok(high, slice(None))
     found = np.where(high_inside, high, low)
     todo = ~high_inside
     low, high = low[todo], high[todo]
-    points = Lab[todo]
     for _ in range(_BISECTION_STEPS):
         middle = 0.5 * (low + high)
-        ok = inside(Oklab_to_PCS(points * np.stack([np.ones_like(middle), middle, middle], -1)))
-        low = np.where(ok, middle, low)
-        high = np.where(ok, high, middle)
+        good = ok(middle, todo)
+        low = np.where(good, middle, low)
+        high = np.where(good, high, middle)
     found[todo] = low
     return found
 
@@ -210,24 +224,47 @@ def _weighted_distance(
     return np.sqrt((Lab_1[:, 0] - Lab_2[:, 0]) ** 2 + (C_1 - C_2) ** 2 + HUE_WEIGHT**2 * H2)
 
 
+def _delta_E2000(Lab_1: NDArray[np.float64], Lab_2: NDArray[np.float64]) -> NDArray[np.float64]:
+    """ΔE2000 between Oklab colours, through their CIELAB in the PCS (D50)."""
+    from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast, delta_E2000
+
+    white = np.asarray(D50_XYZ)
+    return delta_E2000(
+        XYZ_to_Lab_fast(Oklab_to_PCS(Lab_1), white), XYZ_to_Lab_fast(Oklab_to_PCS(Lab_2), white)
+    )
+
+
 def _clip(
     Lab: NDArray[np.float64],
     display_inside: Inside,
     nearest: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None,
+    mid_L: float,
 ) -> NDArray[np.float64]:
     """Return the PCS XYZ of outside colours (Oklab, lightness clamped) clipped."""
-    chroma = np.hypot(Lab[:, 1], Lab[:, 2])
-    move = chroma > _NEUTRAL_C
-    s = _largest_inside(Lab[move], display_inside, np.zeros(move.sum()), np.ones(move.sum()))
-    clipped = Lab.copy()
-    clipped[move, 1:] *= s[:, None]
-    mapped = Oklab_to_PCS(clipped)
+    move = np.hypot(Lab[:, 1], Lab[:, 2]) > _NEUTRAL_C
+    zeros, ones = np.zeros(move.sum()), np.ones(move.sum())
+    s = _largest_inside(Lab[move], display_inside, zeros, ones)
+    best = Lab.copy()
+    best[move, 1:] *= s[:, None]
+    best_dE = _delta_E2000(best, Lab)
+    # the same hue toward greys darker or lighter on the way to the display's mid grey:
+    # lightness traded for chroma where the constant-lightness line finds little
+    for share in ANCHOR_SHARES:
+        anchor_L = Lab[move, 0] + share * (mid_L - Lab[move, 0])
+        t = _largest_inside(Lab[move], display_inside, zeros, ones, anchor_L)
+        candidate = Lab.copy()
+        candidate[move] = t[:, None] * Lab[move]
+        candidate[move, 0] += (1.0 - t) * anchor_L
+        dE = _delta_E2000(candidate, Lab)
+        better = (dE < best_dE) & display_inside(Oklab_to_PCS(candidate))
+        best[better], best_dE[better] = candidate[better], dE[better]
+    mapped = Oklab_to_PCS(best)
     if nearest is not None:
         candidates = nearest(Oklab_to_PCS(Lab))
-        closer = _weighted_distance(PCS_to_Oklab(candidates), Lab) < _weighted_distance(
-            clipped, Lab
+        nearer = (_delta_E2000(PCS_to_Oklab(candidates), Lab) < best_dE) & (
+            _weighted_distance(PCS_to_Oklab(candidates), Lab) < _weighted_distance(best, Lab)
         )
-        mapped[closer] = candidates[closer]
+        mapped[nearer] = candidates[nearer]
     return mapped
 
 
@@ -253,7 +290,8 @@ def map_gamut(
     Lab[outside, 0] = np.clip(Lab[outside, 0], *neutral_L)
     mapped = XYZ.copy()  # what is not moved stays exactly as it was
     if method == "clip":
-        mapped[outside] = _clip(Lab[outside], display_inside, nearest)
+        mid_L = 0.5 * (neutral_L[0] + neutral_L[1])
+        mapped[outside] = _clip(Lab[outside], display_inside, nearest, mid_L)
     elif method == "compress":
         if source_inside is None:
             raise ValueError("compress needs the source gamut")

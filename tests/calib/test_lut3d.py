@@ -18,7 +18,7 @@ from calib.lut3d.gamut_map import (
     COMPRESS_KNEE,
     Oklab_to_PCS,
     PCS_to_Oklab,
-    _weighted_distance,
+    _largest_inside,
     linear_range_boundary,
     map_gamut,
 )
@@ -160,26 +160,27 @@ def _hue_deg(Lab):
     return np.degrees(np.arctan2(Lab[:, 2], Lab[:, 1]))
 
 
-def test_clip_keeps_lightness_and_hue_or_takes_the_nearer_channel_clip(profiles):
+def test_clip_keeps_hue_and_is_no_farther_than_the_constant_lightness_point(profiles):
     spec = LUT3DSpec(profiles["ips"], size=17)
     built, target, shown = _grid_Oklab(profiles["ips"], spec)
     display = ProfileColour(read_profile(profiles["ips"]))
+    inside = profile_boundary(display)
     out = built.out_of_gamut.reshape(-1) & (target[:, 0] > 0.1)  # not black's own tint
-    target_PCS = Oklab_to_PCS(target[out])
-    along_line, _ = map_gamut(target_PCS, profile_boundary(display), "clip")  # L/h only
-    along = PCS_to_Oklab(along_line)
-    np.testing.assert_allclose(along[:, 0], target[out, 0], atol=1e-9)
-    dh_line = np.abs((_hue_deg(along) - _hue_deg(target[out]) + 180) % 360 - 180)
-    assert dh_line[np.hypot(*target[out, 1:].T) > 0.02].max() < 1e-6
-    kept = np.abs(shown[out, 0] - target[out, 0]) < 1e-3
-    assert kept.sum() > 100  # most take the line's point
-    # the others took the display's own clip because it is nearer (hue weighted double)
-    # than the line's point, where that is inside (near black the line may have none)
-    real = profile_boundary(display)(along_line)
-    assert real.mean() > 0.9
-    nearer = _weighted_distance(shown[out], target[out]) <= _weighted_distance(along, target[out])
-    assert np.all(nearer[real & ~kept])
-    less = np.hypot(*shown[out, 1:].T) < np.hypot(*target[out, 1:].T) + 1e-3
+    # the point on the line to the neutral axis at constant lightness and hue
+    s = _largest_inside(target[out], inside, np.zeros(out.sum()), np.ones(out.sum()))
+    along = target[out] * np.stack([np.ones_like(s), s, s], axis=-1)
+    real = inside(Oklab_to_PCS(along))
+    assert real.mean() > 0.9  # near black the line may find no point inside
+    chroma = np.hypot(*target[out, 1:].T)
+    dh = np.abs((_hue_deg(shown[out]) - _hue_deg(target[out]) + 180) % 360 - 180)
+    kept_hue = dh < 0.5
+    assert np.mean(kept_hue[chroma > 0.02]) > 0.8  # the display's channel clip for the rest
+    # the clip takes the constant-lightness point or one nearer in ΔE2000
+    shown_dE = delta_E2000(_Lab(Oklab_to_PCS(shown[out])), _Lab(Oklab_to_PCS(target[out])))
+    along_dE = delta_E2000(_Lab(Oklab_to_PCS(along)), _Lab(Oklab_to_PCS(target[out])))
+    assert np.all(shown_dE[real] <= along_dE[real] + 0.02)
+    assert np.mean(shown_dE[real] < along_dE[real] - 0.1) > 0.05  # and it often finds one
+    less = np.hypot(*shown[out, 1:].T) < chroma + 1e-3
     assert np.all(less[real])
 
 
