@@ -1,13 +1,18 @@
-"""Gamut mapping of a video 3-D LUT, in Oklab, at constant lightness and hue.
+"""Gamut mapping of a video 3-D LUT, in Oklab, keeping each colour's hue.
 
-Colours are moved along the line from themselves to the neutral axis at their own Oklab
-lightness L and hue h (a and b scaled together, so h stays), the lightness being first
-brought into the display's black..white range where it lies outside it:
+Colours move on lines of constant Oklab hue h toward the neutral axis (a and b scaled
+together), the lightness of an outside colour first brought into the display's
+black..white range:
 
-* ``clip``: a colour the display cannot show goes to the display's gamut boundary on
-  that line; colours inside are untouched.
-* ``compress``: on each line, the chroma C from ``knee``·Cd to the source's boundary Cs
-  is compressed onto knee·Cd..Cd (Cd the display's boundary) by
+* ``clip``: a colour the display cannot show goes to the display's gamut boundary on the
+  line to the neutral axis at its own lightness, or on the line to the neutral colours
+  :data:`ANCHOR_SHARES` of the way toward the display's mid grey, whichever boundary
+  point is nearest to it in ΔE2000; where the display's own per-channel clip (its
+  inverse's clip of linear RGB to the cube) is nearer still (in ΔE2000, and in Oklab with
+  hue differences weighted by :data:`HUE_WEIGHT`), that is taken. Colours inside are
+  untouched.
+* ``compress``: on each line at constant lightness, the chroma C from ``knee``·Cd to the
+  source's boundary Cs is compressed onto knee·Cd..Cd (Cd the display's boundary) by
   f(d) = d / (1 + (d/ℓ)^p)^(1/p) with d = C − knee·Cd (slope 1 at the knee, Cs onto
   Cd); below the knee, and wherever the display's boundary is beyond the source's,
   colours are untouched.
