@@ -46,9 +46,8 @@ def environment() -> dict[str, str]:
     return env
 
 
-def timed(command: list[str], cwd: Path) -> float:
-    """Run ``command`` with stdin closed; return its wall time, s (fails loudly)."""
-    start = time.perf_counter()
+def run(command: list[str], cwd: Path) -> str:
+    """Run ``command`` with stdin closed; return its output (fails loudly)."""
     result = subprocess.run(
         command,
         cwd=cwd,
@@ -58,10 +57,16 @@ def timed(command: list[str], cwd: Path) -> float:
         text=True,
         timeout=600,
     )
-    elapsed = time.perf_counter() - start
     if result.returncode != 0:
         raise SystemExit(f"{' '.join(command)} failed: {result.stderr.strip()[-400:]}")
-    return elapsed
+    return result.stdout
+
+
+def timed(command: list[str], cwd: Path) -> float:
+    """Run ``command``; return its wall time, s."""
+    start = time.perf_counter()
+    run(command, cwd)
+    return time.perf_counter() - start
 
 
 def measured_ti3(folder: Path, display: str) -> Path:
@@ -116,16 +121,7 @@ def where_the_time_goes(ti3: Path, folder: Path) -> list[str]:
         "for name, s in spent.most_common():\n"
         "    print(f'    {name:20s} {calls[name]:2d} fits {s:6.2f} s')\n"
     )
-    result = subprocess.run(
-        [sys.executable, "-c", script],
-        cwd=folder,
-        env=environment(),
-        stdin=subprocess.DEVNULL,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    return lines + result.stdout.rstrip().splitlines()
+    return lines + run([sys.executable, "-c", script], folder).rstrip().splitlines()
 
 
 def main() -> None:
