@@ -91,6 +91,8 @@ def _fit_base(
     ΔE2000 against the truth). Without the patches to tell, the terms stay in. ``base``
     names the curves' family (a key of :data:`_BASES`).
     """
+    if base not in _BASES:
+        raise CalibError(f"unknown lut base {base!r}: choose one of {', '.join(_BASES)}")
     additive_fit, interaction_fit = _BASES[base]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FitWarning)
@@ -159,14 +161,12 @@ def fit_lut(
     RGB, XYZ_cd_m2
         The readings: normalised code values (N, 3) in [0, 1] and XYZ (N, 3), cd/m².
     white_XYZ_cd_m2
-        Reference white for the normalisation and the CIELAB weighting, cd/m²;
-        the measured white (:func:`~calib.model.readings.reference_white`) by
-        default.
+        Reference white for the normalisation and the CIELAB weighting, cd/m²; the
+        measured white (:func:`~calib.model.readings.reference_white`) by default.
     grid_points
         CLUT nodes per axis, 5 to 13 (the fit's unknowns are 3·g³).
     base
-        The base's tone curves: ``"shaper"`` (12-knot shapers) or ``"para"`` (power
-        curves with a linear toe, :func:`fit_lut_para`).
+        The base's curves: ``"shaper"``, or ``"para"`` (:func:`fit_lut_para`).
 
     Returns
     -------
@@ -199,8 +199,6 @@ def fit_lut(
     >>> model.method, model.grid_points, round(float(model.white_XYZ_cd_m2[1]), 1)
     ('lut', 9, 114.1)
     """
-    if base not in _BASES:
-        raise CalibError(f"unknown lut base {base!r}: choose one of {', '.join(_BASES)}")
     RGB, XYZ, white, notes = _check_inputs(RGB, XYZ_cd_m2, white_XYZ_cd_m2, grid_points)
     Y_w = float(white[1])
     shaper, interaction, base_notes = _fit_base(RGB, XYZ, white, base)
@@ -222,11 +220,8 @@ def fit_lut(
         white_luminance_cd_m2=float(encoded.white_Y * Y_w),
         shaper=shaper,
         smoothing=correction.smoothing,
-        parameter_count=int(
-            shaper.parameter_count
-            + (0 if interaction is None else interaction.size)
-            + round(correction.degrees_of_freedom)
-        ),
+        parameter_count=int(shaper.parameter_count + terms.size * (interaction is not None))
+        + round(correction.degrees_of_freedom),
         notes=tuple(notes),
         interaction=interaction,
         method="lut" if base == "shaper" else f"lut-{base}",
