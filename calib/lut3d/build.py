@@ -281,15 +281,22 @@ class _NearestClip:
         self.XYZ = np.zeros((0, 3))
 
     def __call__(self, XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
-        self.RGB = np.clip(self.display.PCS_to_RGB(XYZ)[0], 0.0, 1.0)
+        self.RGB = np.clip(self.display.PCS_to_RGB(XYZ, tries=1)[0], 0.0, 1.0)
         self.XYZ = self.display.RGB_to_PCS(self.RGB)
         return self.XYZ
 
 
 def _display_RGB(
-    display: ProfileColour, XYZ: NDArray[np.float64], nearest: _NearestClip
+    display: ProfileColour,
+    XYZ: NDArray[np.float64],
+    nearest: _NearestClip,
+    outside: NDArray[np.bool_],
 ) -> NDArray[np.float64]:
-    """Return the display RGB of mapped PCS colours, reusing the clip's own RGB."""
+    """Return the display RGB of mapped PCS colours, reusing the clip's own RGB.
+
+    The colours mapped from outside the gamut lie on its boundary: one start of the
+    numerical inverse (``B2A0``) serves them.
+    """
     RGB = np.empty_like(XYZ)
     known = np.zeros(len(XYZ), dtype=bool)
     if len(nearest.XYZ):
@@ -297,8 +304,9 @@ def _display_RGB(
         index = np.array([lookup.get(row.tobytes(), -1) for row in XYZ])
         known = index >= 0
         RGB[known] = nearest.RGB[index[known]]
-    if not known.all():
-        RGB[~known] = np.clip(display.PCS_to_RGB(XYZ[~known])[0], 0.0, 1.0)
+    for rows, tries in ((~known & ~outside, None), (~known & outside, 1)):
+        if rows.any():
+            RGB[rows] = np.clip(display.PCS_to_RGB(XYZ[rows], tries=tries)[0], 0.0, 1.0)
     return RGB
 
 
@@ -328,7 +336,7 @@ def build_lut3d(spec: LUT3DSpec, clock: Callable[[], float] = time.perf_counter)
         neutral_L=(float(ends[0, 0]), float(ends[1, 0])),
         nearest=nearest,
     )
-    RGB = _display_RGB(display, mapped, nearest)
+    RGB = _display_RGB(display, mapped, nearest, outside)
     if vcgt is not None:
         from drivers.curves import apply_curves
 

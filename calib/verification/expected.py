@@ -161,8 +161,15 @@ class ProfileColour:
             white = np.asarray(D50_XYZ)
         return np.asarray(white / white[1], dtype=np.float64)
 
-    def PCS_to_RGB(self, XYZ: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-        """Return the RGB (N, 3) that shows PCS XYZ (N, 3), clipped, and which are out of gamut."""
+    def PCS_to_RGB(
+        self, XYZ: ArrayLike, tries: int | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Return the RGB (N, 3) that shows PCS XYZ (N, 3), clipped, and which are out of gamut.
+
+        ``tries`` limits how many starting points a LUT profile's numerical inverse tries
+        (``B2A0`` first; all by default): a colour known to lie outside the gamut gains
+        little from the others.
+        """
         XYZ = np.asarray(XYZ, dtype=np.float64).reshape(-1, 3)
         if self._a2b is None and self._matrix is not None:
             linear = XYZ @ np.linalg.inv(self._matrix).T
@@ -176,7 +183,7 @@ class ProfileColour:
         target = _Lab(XYZ)
         RGB = np.full_like(XYZ, 0.5)
         residual = np.full(len(XYZ), np.inf)
-        for start in self._starts(XYZ):  # the next start only for patches still off
+        for start in self._starts(XYZ)[:tries]:  # the next start only for patches still off
             off = residual > OUT_OF_GAMUT_DE
             if not np.any(off):
                 break
