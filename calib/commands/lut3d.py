@@ -102,10 +102,14 @@ def command(
     turned into display RGB by the profile's inverse; the LUT also carries
     the profile's calibration (vcgt) unless --no-apply-vcgt. See docs/lut3d.md.
     """
+    from calib.errors import CalibError
     from calib.lut3d import LUT3DSpec, build_lut3d
     from profiles.lut3d import LUT3D, format_for, write_lut3d
 
-    format_for(output_path, format_name)  # an unknown format is refused before the work
+    entry = format_for(output_path, format_name)  # an unknown format is refused before the work
+    if entry.sizes is not None and size not in entry.sizes:
+        sizes = ", ".join(str(n) for n in entry.sizes)
+        raise CalibError(f"--size {size}: {entry.name} holds grid sizes {sizes} only")
     spec = LUT3DSpec(
         profile_path,
         source=source,

@@ -86,6 +86,7 @@ def _refusals(profile: Path, folder: Path) -> list[tuple[list[str], str]]:
         ([p, "-o", out, "--tone", "hlg"], "--tone hlg: not a tone curve"),
         ([p, "-o", out, "--source", "prophoto"], "--source prophoto: no such profile"),
         ([p, "-o", str(folder / "x.lut")], "no 3-D LUT format has this extension"),
+        ([p, "-o", str(folder / "x.txt"), "--size", "33"], "--size 33: eecolor holds grid sizes"),
         ([str(folder / "none.icc"), "-o", out], "none.icc: no such profile"),
     ]
 
