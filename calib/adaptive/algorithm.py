@@ -184,13 +184,17 @@ def _start(
     """Measure the start set and decide the candidates from its additivity."""
     RGB = start_set(spec.seed)
     XYZ = np.asarray(measure(RGB, "fit"), dtype=np.float64)
-    XYZ_again = np.asarray(measure(REPEATED_RGB, "fit"), dtype=np.float64)
-    first = [int(np.flatnonzero(np.all(RGB == rgb, axis=1))[0]) for rgb in REPEATED_RGB]
+    repeated = REPEATED_RGB[: spec.repeats]
+    XYZ_again = np.zeros((0, 3))
+    if len(repeated):
+        XYZ_again = np.asarray(measure(repeated, "fit"), dtype=np.float64)
+    first = [int(np.flatnonzero(np.all(RGB == rgb, axis=1))[0]) for rgb in repeated]
     repeatability = estimate_repeatability(XYZ[first], XYZ_again)
-    log.info(
-        "white and grey read twice: the meter repeats to %.3f %% per component",
-        100 * repeatability.relative_sigma,
-    )
+    if len(repeated):
+        log.info(
+            "white and grey read twice: the meter repeats to %.3f %% per component",
+            100 * repeatability.relative_sigma,
+        )
     error = worst_mixing_error(RGB, XYZ)
     additive = is_additive(RGB, XYZ)
     if model != "auto":
@@ -213,7 +217,7 @@ def _start(
     pool = sobol_pool(spec.seed)
     used = np.zeros(len(pool), dtype=bool)
     run = _Run(spec, RGB, XYZ, additive, candidates, pool, used, repeatability)
-    run.add(REPEATED_RGB, XYZ_again)
+    run.add(repeated, XYZ_again)
     return run, error, notes
 
 

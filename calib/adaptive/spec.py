@@ -61,6 +61,10 @@ class AdaptiveSpec:
         continue the space-filling sequence. None on a non-additive display: its LUT
         needs even cover (targeting there measured worse than plain Sobol, 0.79 against
         0.73 ΔE2000 on ``woled`` at 150 patches).
+    repeats
+        Patches of the start set read again right after it for the meter's noise: white
+        and the ½ grey (2), or none (0: a journal written before the repeats, which
+        resumes as it was measured, its stop rule without the noise).
     """
 
     accuracy_dE: float | None = 0.5
@@ -72,12 +76,15 @@ class AdaptiveSpec:
     min_batch: int = 6
     plateau: float = 0.03
     targeted_fraction: float = 0.5
+    repeats: int = 2
 
     def check(self) -> None:
         """Raise :class:`CalibError` for a target or budget the loop cannot work with."""
         if self.accuracy_dE is not None and not self.accuracy_dE > 0:
             raise CalibError(f"--accuracy must be > 0 ΔE2000, got {self.accuracy_dE}")
-        first = len(start_set(self.seed))
+        if self.repeats not in range(3):
+            raise CalibError(f"the adaptive plan repeats 0 to 2 patches, not {self.repeats}")
+        first = len(start_set(self.seed)) + self.repeats
         if self.max_patches < first:
             raise CalibError(
                 f"--patches {self.max_patches} is below the {first} patches of the start set"
@@ -91,7 +98,7 @@ class AdaptiveSpec:
     @classmethod
     def from_json(cls, text: str) -> AdaptiveSpec:
         try:
-            return cls(**json.loads(text))
+            return cls(**({"repeats": 0} | json.loads(text)))
         except (TypeError, ValueError) as exc:
             raise CalibError(f"the journal's adaptive plan is not valid: {exc}") from None
 

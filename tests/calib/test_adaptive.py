@@ -108,7 +108,7 @@ def test_time_and_patch_budgets_stop_the_run() -> None:
     assert result.stopped_because.startswith("time budget")
     per_patch_s = elapsed() / len(result.RGB)
     assert elapsed() <= 25.0 + per_patch_s
-    with pytest.raises(CalibError, match="below the 22 patches of the start set"):
+    with pytest.raises(CalibError, match="below the 24 patches of the start set"):
         measure_adaptively(AdaptiveSpec(max_patches=10), read, elapsed_s=elapsed)
     with pytest.raises(CalibError, match="--accuracy must be > 0"):
         measure_adaptively(AdaptiveSpec(accuracy_dE=0.0), read, elapsed_s=elapsed)
@@ -216,7 +216,7 @@ def test_a_budget_below_the_start_set_is_refused_before_anything_is_written(
     result = run_calib_in_process("calibrate", "--accuracy", "0.5", "--patches", "10", cwd=tmp_path)
     assert result.returncode == 1
     assert result.stderr.strip() == (
-        "calib: error: --patches 10 is below the 22 patches of the start set"
+        "calib: error: --patches 10 is below the 24 patches of the start set"
     )
     assert list(tmp_path.iterdir()) == []
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import doctest
+import json
 import math
 import warnings
 from pathlib import Path
@@ -16,6 +17,7 @@ from calib.adaptive.noise import REPEATED_RGB, model_error_dE, noise_floor_dE
 from calib.calibrate import measure, run_calibration
 from calib.colorimetry import XYZ_to_Lab_fast, delta_E2000
 from calib.devices import Devices
+from calib.errors import CalibError
 from calib.specs import run_specs
 from calib.verify import anchor_mask
 from drivers.sim import make_simulation
@@ -128,3 +130,22 @@ def test_a_target_under_the_noise_floor_is_reported_unreachable_after_the_start_
     lines = [line for line in result.stderr.splitlines() if "unreachable" in line]
     assert len(lines) == 1 and lines[0].startswith("calib: target unreachable: --accuracy 0.02")
     assert "give --accuracy 0." in lines[0]
+
+
+def test_a_journal_from_before_the_repeats_resumes_without_them() -> None:
+    new = AdaptiveSpec(accuracy_dE=0.4)
+    assert AdaptiveSpec.from_json(new.to_json()).repeats == 2
+    written_before = json.loads(new.to_json())
+    del written_before["repeats"]
+    old = AdaptiveSpec.from_json(json.dumps(written_before))
+    assert old.repeats == 0 and old.accuracy_dE == 0.4
+    read, elapsed = simulated_measure("ips", seed=0)
+    result = measure_adaptively(
+        AdaptiveSpec(accuracy_dE=50.0, verification=0, repeats=0), read, elapsed_s=elapsed
+    )
+    assert len(result.RGB) == 22  # the start set alone, as such a run measured it
+    assert math.isnan(result.steps[0].noise_dE)
+    assert result.steps[0].model_dE == result.steps[0].chosen_dE
+    assert result.summary()["rounds"][0]["noise_dE2000"] is None
+    with pytest.raises(CalibError, match="repeats 0 to 2 patches, not 5"):
+        AdaptiveSpec(repeats=5).check()
