@@ -77,3 +77,20 @@ def test_in_gamut_at_least_as_accurate_as_collink(preset, tmp_path):
     assert np.percentile(ours_dE[inside], 95) <= np.percentile(their_dE[inside], 95)
     # out of gamut, never more than 3 ΔE2000 worse than collink's colour
     assert np.all(ours_dE[~inside] <= their_dE[~inside] + 3.0), (ours_dE - their_dE).max()
+
+
+def test_an_icc_source_gives_what_the_named_space_gives(tmp_path):
+    """ArgyllCMS's sRGB.icm as FILE.icc against ``--source srgb --tone srgb``."""
+    srgb_icc = REC709.with_name("sRGB.icm")
+    if not srgb_icc.exists():
+        pytest.fail(f"{srgb_icc} is missing (apt-get install argyll)")
+    profile = tmp_path / "ips.icc"
+    run_calibration(run_specs(output=profile, preset="ips", model="matrix-gog", **SMALL_PLAN))
+    from_file = build_lut3d(LUT3DSpec(profile, source=str(srgb_icc), size=17))
+    named = build_lut3d(LUT3DSpec(profile, source="srgb", tone="srgb", size=17))
+    assert from_file.summary["tone"] == "its own (profile)"
+    # the file's curve has a zero black, ours adds the display's: compare away from black
+    V = np.linspace(0.0, 1.0, 17)
+    bright = np.ix_(V > 0.3, V > 0.3, V > 0.3)
+    np.testing.assert_allclose(from_file.table[bright], named.table[bright], atol=5e-3)
+    assert abs(from_file.out_of_gamut_share - named.out_of_gamut_share) < 0.02
