@@ -82,12 +82,14 @@ def measure(
     specs = start.specs
     calibration = None
     if specs.calibration.active:
-        from calib.calibration.phase import calibrate_devices
+        from calib.calibration.phase import calibrate_devices, reuse_in_plan
 
         with journalled(journal, devices, specs.journal, finish=False):
             calibration = calibrate_devices(
                 specs, devices, _runner(specs, devices, timing, journal), start.calibration_done
             )
+        if start.adaptive is None:  # the last pass's greys are the plan's greys
+            start.done.update(reuse_in_plan(calibration, start.plan, start.done, journal))
     if start.adaptive is not None:
         taken = _measure_adaptive(
             specs, devices, timing, start.adaptive, start.plan.spec, journal, start.done
@@ -114,7 +116,7 @@ def _starting_point(specs: RunSpecs) -> _Start:
     done: dict[str, MeasuredPatch] = {}
     timing = None
     adaptive = specs.plan.adaptive_spec() if specs.plan.adaptive else None
-    plan_spec: PlanSpec = specs.plan.plan_spec()
+    plan_spec: PlanSpec = specs.plan.plan_spec(calibrating=specs.calibration.active)
     if specs.journal.resume is not None:
         state = read_resume_state(specs.journal.resume)
         specs = resumed_specs(specs, state, specs.journal.resume)

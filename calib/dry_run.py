@@ -36,8 +36,8 @@ def _fixed_plan_lines(specs: RunSpecs) -> tuple[list[str], int]:
     lines = [
         f"Plan           {len(plan)} patches: {fit} to fit (white ×{spec.white_repeats}, "
         f"black ×{spec.black_repeats}, primary ramps 3×{spec.ramp_steps}, grey ramp "
-        f"{spec.grey_steps}, space filling {spec.space_filling}) and {verify} held out "
-        "for verification"
+        f"{len(spec.grey_levels) or spec.grey_steps}, space filling {spec.space_filling}) "
+        f"and {verify} held out for verification"
     ]
     if spec.grow_for_lut and fit < LUT_PLAN_FIT_PATCHES:
         lines.append(

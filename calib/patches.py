@@ -116,6 +116,7 @@ class PlanSpec:
     black_repeats: int = 2
     chart: str | None = None
     grow_for_lut: bool = False
+    grey_levels: tuple[float, ...] = ()  # the grey ramp's levels, when not ``grey_steps``
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -123,7 +124,10 @@ class PlanSpec:
     @classmethod
     def from_json(cls, text: str) -> PlanSpec:
         try:
-            return cls(**json.loads(text))
+            fields = json.loads(text)
+            if isinstance(fields, dict) and isinstance(fields.get("grey_levels"), list):
+                fields["grey_levels"] = tuple(float(v) for v in fields["grey_levels"])
+            return cls(**fields)
         except (TypeError, ValueError) as exc:
             raise CalibError(f"the journal's plan description is not valid: {exc}") from None
 
@@ -167,7 +171,11 @@ def make_plan(spec: PlanSpec | None = None) -> Plan:
         make_patch_set("white", spec.white_repeats - 1 if spec.white_repeats > 1 else 1),
         make_patch_set("black", spec.black_repeats),
         make_patch_set("primaries", spec.ramp_steps),
-        make_patch_set("grey", spec.grey_steps),
+        (
+            np.repeat(np.asarray(spec.grey_levels, dtype=np.float64)[:, None], 3, axis=1)
+            if spec.grey_levels
+            else make_patch_set("grey", spec.grey_steps)
+        ),
         make_patch_set("space-filling", spec.space_filling, seed=spec.seed),
     ]
     if spec.white_repeats > 1:

@@ -148,8 +148,10 @@ class PlanChoice:
         """Whether the run measures adaptively (``--accuracy`` or ``--time-budget``)."""
         return (self.accuracy is not None or self.time_budget_s is not None) and not self.chart
 
-    def plan_spec(self) -> PlanSpec:
-        """Return the fixed plan's :class:`calib.patches.PlanSpec`."""
+    def plan_spec(self, *, calibrating: bool = False) -> PlanSpec:
+        """Return the fixed plan's :class:`calib.patches.PlanSpec` (``calibrating``: its grey
+        ramp at the calibration's levels, so the last pass's greys serve as its greys)."""
+        from calib.calibration.reuse import CALIBRATION_GREY_LEVELS
         from calib.patches import PlanSpec
 
         return PlanSpec(
@@ -160,6 +162,7 @@ class PlanChoice:
             grow_for_lut=self.patches is None and self.chart is None,
             seed=self.seed,
             chart=None if self.chart is None else str(self.chart),
+            grey_levels=CALIBRATION_GREY_LEVELS if calibrating and self.chart is None else (),
         )
 
     def adaptive_spec(self) -> AdaptiveSpec:

@@ -21,10 +21,12 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from calib.devices import Devices
+    from calib.patches import Plan
     from calib.sequence import MeasuredPatch, Runner
     from calib.specs import RunSpecs
+    from profiles.argyll import Ti3Journal
 
-__all__ = ["calibrate_devices", "replay_calibration"]
+__all__ = ["calibrate_devices", "replay_calibration", "reuse_in_plan"]
 
 
 def calibrate_devices(
@@ -45,6 +47,22 @@ def calibrate_devices(
     )
     devices.generator = generator
     return result
+
+
+def reuse_in_plan(
+    result: CalibrationResult,
+    plan: Plan,
+    done: dict[str, MeasuredPatch],
+    journal: Ti3Journal,
+) -> dict[str, MeasuredPatch]:
+    """Return the plan's patches the calibration has read (:mod:`calib.calibration.reuse`),
+    each written to ``journal`` under its plan sample id."""
+    from calib.calibration.reuse import reused_readings
+
+    def record(patch: MeasuredPatch) -> None:
+        journal.append(patch.sample_id, patch.RGB, patch.reading.XYZ_cd_m2)
+
+    return reused_readings(result, plan, done, record)
 
 
 class _JournalOnly:

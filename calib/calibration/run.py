@@ -15,7 +15,7 @@ step is deterministic) and measures only what the journal lacks.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -79,6 +79,7 @@ class CalibrationResult:
     readings: dict[str, int]
     levels_kept: tuple[int, int, int]
     applied: str
+    patches: dict[str, MeasuredPatch] = field(default_factory=dict, repr=False)
 
     def to_json(self) -> dict[str, Any]:
         """Return the ``"calibration"`` object of ``calibrate --json``."""
@@ -109,9 +110,14 @@ class CalibrationResult:
 
 
 def _read(
-    runner: Runner, RGB: NDArray[np.float64], ids: list[str], done: dict[str, MeasuredPatch]
+    runner: Runner,
+    RGB: NDArray[np.float64],
+    ids: list[str],
+    done: dict[str, MeasuredPatch],
+    kept: dict[str, MeasuredPatch],
 ) -> NDArray[np.float64]:
-    """Readings of ``RGB`` under ``ids``: the journal's where it has them, else measured."""
+    """Readings of ``RGB`` under ``ids``: the journal's where it has them, else measured
+    (each one's patch also kept in ``kept``)."""
     for sample_id, rgb in zip(ids, RGB, strict=True):
         if sample_id in done and not np.allclose(done[sample_id].RGB, rgb, atol=1e-5):
             raise CalibError(
@@ -120,7 +126,8 @@ def _read(
                 f"{tuple(np.round(rgb, 4))}: it cannot be resumed"
             )
     measured = {p.sample_id: p for p in runner.run(RGB, ids, skip=done)}
-    return np.array([(done.get(i) or measured[i]).reading.XYZ_cd_m2 for i in ids], dtype=np.float64)
+    kept.update({i: done.get(i) or measured[i] for i in ids})
+    return np.array([kept[i].reading.XYZ_cd_m2 for i in ids], dtype=np.float64)
 
 
 def run_calibration_phase(
@@ -143,7 +150,8 @@ def run_calibration_phase(
 
     ids = [f"{_PREFIX}c{i + 1:02d}" for i in range(len(CHARACTERISATION_RGB))]
     runner.generator = load_curves(runner.generator, None, link_bits=link_bits)
-    XYZ = _read(runner, CHARACTERISATION_RGB, ids, done)
+    kept: dict[str, MeasuredPatch] = {}
+    XYZ = _read(runner, CHARACTERISATION_RGB, ids, done, kept)
     model = fit_display_model(CHARACTERISATION_RGB, XYZ, method=CURVE_MODEL)
     grey = np.ptp(CHARACTERISATION_RGB, axis=1) == 0.0
     start_greys = (CHARACTERISATION_RGB[grey], XYZ[grey])
@@ -161,7 +169,7 @@ def run_calibration_phase(
             f"{_PREFIX}p{index}-{c:03d}{'abcdefgh'[codes[:k].count(c)]}"
             for k, c in enumerate(codes)
         ]
-        return _read(runner, np.repeat(v[:, None], 3, axis=1), pass_ids, done)
+        return _read(runner, np.repeat(v[:, None], 3, axis=1), pass_ids, done, kept)
 
     refinement = refine(
         model,
@@ -186,5 +194,6 @@ def run_calibration_phase(
         readings={"characterisation": len(ids), "refinement": refinement.readings},
         levels_kept=levels_kept(refinement.curves),
         applied=describe(runner.generator),
+        patches=kept,
     )
     return result, runner.generator
