@@ -172,6 +172,30 @@ def test_the_profile_carries_the_curves_and_the_cal_file_holds_them(tmp_path: Pa
     assert out["readings"] == report.calibration.readings
 
 
+def test_the_plan_takes_the_last_pass_greys_as_its_own(tmp_path: Path) -> None:
+    from calib.calibration.reuse import CALIBRATION_GREY_LEVELS
+    from calib.journal import read_resume_state
+
+    _, report = _calibrated(tmp_path, "ips", tone="gamma:2.2")
+    done = read_resume_state(tmp_path / "ips.journal.ti3").done
+    last = report.calibration.refinement.passes[-1].index
+    plan = {k: p for k, p in done.items() if not k.startswith("cal-")}
+    greys = {k: p for k, p in plan.items() if np.ptp(p.RGB) == 0 and 0 < p.RGB[0] < 1}
+    assert sorted(round(p.RGB[0] * 255) for p in greys.values()) == [
+        round(v * 255) for v in CALIBRATION_GREY_LEVELS
+    ]
+    for patch in greys.values():  # each the last pass's reading of that code value
+        code = round(patch.RGB[0] * 255)
+        cal = done[f"cal-p{last}-{code:03d}a"]
+        assert patch.reading.XYZ_cd_m2 == pytest.approx(cal.reading.XYZ_cd_m2, rel=1e-7)
+    white = [p for p in plan.values() if np.all(p.RGB == 1.0)]
+    black = [p for p in plan.values() if np.all(p.RGB == 0.0)]
+    assert len(white) == 2 and len(black) == 2  # one of each reused, one measured (drift)
+    assert black[0].reading.XYZ_cd_m2 == pytest.approx(done["cal-c02"].reading.XYZ_cd_m2)
+    counts = report.patches
+    assert counts.measured == counts.fit + counts.verify - len(greys) - 2
+
+
 def test_an_unreachable_target_is_clipped_and_said(tmp_path: Path) -> None:
     display, report = _calibrated(tmp_path, "ips", white="0.25,0.60", luminance="5000")
     notes = report.calibration.resolved.notes
