@@ -80,11 +80,11 @@ class Refinement:
 
 
 def sample_curves(curves: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
-    """Return the code values (…, 3) curves (N, 3) at evenly spaced inputs give at ``v``."""
-    curves = np.asarray(curves, dtype=np.float64)
-    x = np.linspace(0.0, 1.0, len(curves))
+    """Return the code values (…, 3) curves (N, 3) at evenly spaced inputs give at greys ``v``."""
+    from drivers.curves import apply_curves
+
     v = np.asarray(v, dtype=np.float64)
-    return np.stack([np.interp(v, x, curves[:, c]) for c in range(3)], axis=-1)
+    return apply_curves(np.asarray(curves, dtype=np.float64), np.stack([v, v, v], axis=-1))
 
 
 def _delta_E(
@@ -152,7 +152,7 @@ def refine(
     model_curves = curves
 
     def target_at(v: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.stack([np.interp(v, v_all, targets[:, c]) for c in range(3)], axis=-1)
+        return sample_curves(targets, v)
 
     passes: list[GreyPass] = []
     todo = np.array(levels, dtype=np.float64)
