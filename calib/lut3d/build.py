@@ -41,7 +41,16 @@ from calib.lut3d.spaces import (
 from calib.lut3d.tone import DisplayTone, Tone, decode, parse_lut_tone
 from calib.verification.expected import ProfileColour
 
-__all__ = ["INTENTS", "LUT3DBuild", "LUT3DSpec", "WHITES", "build_lut3d", "grid_RGB"]
+__all__ = [
+    "INTENTS",
+    "WHITES",
+    "LUT3DBuild",
+    "LUT3DSpec",
+    "SourceMapping",
+    "build_lut3d",
+    "grid_RGB",
+    "source_mapping",
+]
 
 INTENTS = ("relative", "absolute")
 WHITES = ("native", "source")
@@ -310,9 +319,36 @@ def _display_RGB(
     return RGB
 
 
-def build_lut3d(spec: LUT3DSpec, clock: Callable[[], float] = time.perf_counter) -> LUT3DBuild:
-    """Return the LUT ``spec`` asks for; raise :class:`CalibError` for bad input."""
-    started = clock()
+@dataclass(frozen=True, eq=False)
+class SourceMapping:
+    """What a LUT is built to reproduce: source code values to the display's PCS.
+
+    :meth:`code_to_PCS` is the colour each source code value should have on the display
+    (PCS XYZ, D50, display white Y = 1), before gamut mapping; ``display_inside`` says
+    whether the display can show it. ``calib verify --lut3d`` expects these colours.
+    """
+
+    display: ProfileColour
+    space: SourceSpace
+    source: _Source
+    facts: DisplayTone
+    display_inside: Inside
+    to_display: NDArray[np.float64]
+    white_scale: float
+    input_range: str
+
+    def code_to_PCS(self, code: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return the display PCS XYZ (N, 3) source code values (N, 3) should show."""
+        return self.source.to_XYZ(from_range(code, self.input_range)) @ self.to_display.T
+
+    @property
+    def tone_label(self) -> str:
+        """Get the tone in words (``BT.1886``, ``its own (profile)`` …)."""
+        return self.source.label
+
+
+def source_mapping(spec: LUT3DSpec) -> SourceMapping:
+    """Return the source → display PCS mapping of ``spec``; :class:`CalibError` for bad input."""
     _check_spec(spec)
     display = _display_colour(Path(spec.profile_path))
     space = parse_source(spec.source)
@@ -321,10 +357,22 @@ def build_lut3d(spec: LUT3DSpec, clock: Callable[[], float] = time.perf_counter)
     display_inside = profile_boundary(display)
     source = _source_side(space, tone, facts)
     to_display, white_scale = _source_to_display(spec, source, display, display_inside)
+    return SourceMapping(
+        display, space, source, facts, display_inside, to_display, white_scale, spec.input_range
+    )
+
+
+def build_lut3d(spec: LUT3DSpec, clock: Callable[[], float] = time.perf_counter) -> LUT3DBuild:
+    """Return the LUT ``spec`` asks for; raise :class:`CalibError` for bad input."""
+    started = clock()
+    mapping = source_mapping(spec)
+    display, space, source, facts = mapping.display, mapping.space, mapping.source, mapping.facts
+    display_inside, to_display = mapping.display_inside, mapping.to_display
+    white_scale = mapping.white_scale
     vcgt = _vcgt(spec, display)
 
     code = grid_RGB(spec.size)
-    XYZ = source.to_XYZ(from_range(code, spec.input_range)) @ to_display.T
+    XYZ = mapping.code_to_PCS(code)
     inverse = np.linalg.inv(to_display)
     ends = PCS_to_Oklab(display.RGB_to_PCS(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])))
     nearest = _NearestClip(display)
