@@ -169,6 +169,24 @@ def simulate(name, preset, seed):
     return display, meter, generator
 
 
+def on_panel_codes(work, chart, display, eval_RGB):
+    """Mean ΔE2000 of the auto and colprof profiles on colours of 8-bit codes, by kind.
+
+    The panel shows 8-bit codes only, so on the random colours the truth steps where a
+    profile is smooth: 0.128 mean ΔE2000 between the 8- and 16-bit truth of
+    ``wide-bt1886``, a floor under every profile. On codes the panel can show it is gone.
+    """
+    codes = np.round(np.asarray(eval_RGB) * 255) / 255
+    truth = bench.truth_Lab(display, codes)
+    means = {}
+    for kind in (*bench.COLPROF_TYPES, "calib-auto"):
+        path = work / f"{chart}-{kind}.icc"
+        if path.exists() and path.stat().st_size:
+            Lab = lcms.transform_RGB_to_Lab(path.read_bytes(), codes)
+            means[kind] = float(bench.delta_E2000(Lab, truth).mean())
+    return means
+
+
 def every_model(ti3_path, eval_RGB, truth):
     """Fit every single model to the file in process; score each as the bench scores."""
     ti3 = read_ti3(ti3_path)
@@ -203,9 +221,10 @@ def main() -> None:
     print(
         "| display | patches | calib auto (picked) | best colprof | auto / best | "
         + " | ".join(f"-a{k}" for k in kinds)
-        + " | best calib model against the truth | auto picked it? |"
+        + " | best calib model against the truth | auto picked it? "
+        + "| on 8-bit codes: auto, best colprof, auto / best |"
     )
-    print("|---|---|---|---|---|" + "---|" * (len(kinds) + 2))
+    print("|---|---|---|---|---|" + "---|" * (len(kinds) + 3))
     start = time.perf_counter()
     tally = {"cells": 0, "half": 0, "better": 0, "picked_best": 0}
     for name in args.displays.split(","):
@@ -255,10 +274,14 @@ def cell(name, preset, size, work, eval_RGB, timeout, tally):
     tally["picked_best"] += hit
     cells = " | ".join(f"{colprof[k]:.3f}" for k in kinds)
     verdict = "yes" if hit else f"no ({models.get(picked, float('nan')):.3f})"
+    coded = on_panel_codes(work, chart, display, eval_RGB)
+    best8 = min((k for k in coded if k != "calib-auto"), key=coded.get)
+    auto8 = coded.get("calib-auto", float("inf"))
     print(
         f"| {name} | {size} | {mean:.3f} ({picked}) | {colprof[best]:.3f} (-a{best}) | "
         f"{mean / colprof[best]:.2f} | {cells} | {top} {models[top]:.3f} | "
-        f"{verdict} |",
+        f"{verdict} | {auto8:.3f}, {coded[best8]:.3f} (-a{best8}), "
+        f"{auto8 / coded[best8]:.2f} |",
         flush=True,
     )
 
