@@ -250,6 +250,51 @@ def test_a_whole_calibration_through_the_window(xvfb: Xvfb, tmp_path) -> None:
     assert not generator._thread.is_alive()  # the run closed the window
 
 
+class RampedScreenMeter(ScreenMeter):
+    """The screen meter seeing the pixels through the CRTC's gamma ramps, as a panel does."""
+
+    def measure(self) -> Reading:
+        from drivers.screen.randr import read_ramps
+
+        pixels = grab(self.xvfb)
+        height, width = pixels.shape[:2]
+        centre = pixels[height // 2 - 5 : height // 2 + 5, width // 2 - 5 : width // 2 + 5]
+        codes = np.unique(centre.reshape(-1, 3), axis=0)
+        assert len(codes) == 1, codes
+        (ramps,) = read_ramps(display_name=self.xvfb.screen(0)).values()
+        index = np.round(codes[0] / 255.0 * (len(ramps) - 1)).astype(int)
+        signal = np.array([ramps[index[c], c] for c in range(3)]) / 65535.0
+        XYZ = self.display.XYZ_cd_m2(signal)
+        return Reading((float(XYZ[0]), float(XYZ[1]), float(XYZ[2])), time.monotonic(), 0.0, "xwd")
+
+
+def test_a_whole_calibration_through_the_window_and_its_gamma_ramps(xvfb: Xvfb, tmp_path) -> None:
+    """calibrate --pattern window: the curves go into the RandR ramps for the run (the meter
+    sees the pixels through them), the target is reached, the ramps come back after."""
+    from calib.calibrate import run_calibration
+    from calib.devices import Devices
+    from calib.specs import run_specs
+    from drivers.clock import SystemClock
+    from drivers.screen.randr import read_ramps
+    from drivers.sim import SimulatedDisplay
+
+    before = read_ramps(display_name=xvfb.screen(0))
+    display = SimulatedDisplay("ips", bit_depth=16)
+    generator = WindowPatternGenerator(screen=xvfb.screen(0))
+    devices = Devices(generator, RampedScreenMeter(xvfb, display), SystemClock())
+    settings = run_specs(
+        output=tmp_path / "r.icc", patches=12, verify=8, settle_time_s=0.0, grey_steps=5,
+        calibration=True, white="0.3127,0.3290", tone="gamma:2.2",
+    )  # fmt: skip
+    report = run_calibration(settings, devices=devices)
+    calibration = report.calibration
+    assert calibration is not None and "gamma ramps" in calibration.applied
+    assert calibration.after["white_delta_E2000"] < 0.5 < calibration.before["white_delta_E2000"]
+    after = read_ramps(display_name=xvfb.screen(0))
+    assert after.keys() == before.keys()
+    assert all(np.array_equal(after[k], before[k]) for k in before)  # restored
+
+
 def calib_cli(*args: str) -> subprocess.CompletedProcess[str]:
     import sys
 
