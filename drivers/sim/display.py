@@ -13,6 +13,7 @@ from numpy.typing import ArrayLike
 
 from drivers.base import Clock
 from drivers.clock import SimulatedClock
+from drivers.sim.lut_box import DEFAULT_LUT_BOX_BITS, LUTBoxStage
 from drivers.sim.patch import (
     CodeValueClippedWarning,
     ShownPatch,
@@ -24,6 +25,7 @@ from drivers.sim.patch import (
 )
 from drivers.sim.presets import DISPLAY_PRESETS, DisplayPreset
 from drivers.sim.video_lut import VideoLUTStage
+from profiles.lut3d import LUT3D
 
 __all__ = [
     "CodeValueClippedWarning",
@@ -89,6 +91,8 @@ class SimulatedDisplay:
         Bits per channel of the panel; input code values are rounded to this depth first.
     video_lut_bits
         Output depth of the video LUT (:meth:`load_video_lut`), 1..16.
+    lut_box_bits
+        Output depth of the LUT box (:meth:`load_lut3d`), 1..16.
     clock
         Time source for the settle transient; defaults to a new :class:`SimulatedClock`.
     pipeline_delay_s
@@ -109,6 +113,8 @@ class SimulatedDisplay:
         Panel bit depth.
     video_lut
         The :class:`~drivers.sim.video_lut.VideoLUTStage` (its ``curves`` and ``bits``).
+    lut_box
+        The :class:`~drivers.sim.lut_box.LUTBoxStage` (its ``lut`` and ``bits``).
     clock
         The clock.
     pipeline_delay_s
@@ -118,7 +124,9 @@ class SimulatedDisplay:
 
     Notes
     -----
-    Per colour, in this order: quantisation to ``bit_depth``; with curves loaded
+    Per colour, in this order: quantisation to ``bit_depth``; with a 3-D LUT loaded
+    (:meth:`load_lut3d`), the LUT box: tetrahedral lookup, output quantised to
+    ``lut_box_bits``; with curves loaded
     (:meth:`load_video_lut`), the video LUT as a GPU gamma table feeds a panel: the curves
     linearly interpolated at that quantised code value, the result quantised to
     ``video_lut_bits``, and that reaches the panel (no further rounding to ``bit_depth``);
@@ -134,8 +142,8 @@ class SimulatedDisplay:
     relaxes exponentially toward the new steady state with the rise time constant when the
     luminance goes up and the fall one when it goes down.
 
-    The truth (:meth:`XYZ_cd_m2`, :meth:`linear_drive`) goes through the loaded curves
-    unless asked not to (``through_video_lut=False``: the native display).
+    The truth (:meth:`XYZ_cd_m2`, :meth:`linear_drive`) goes through the loaded LUT box
+    and curves unless asked not to (``through_video_lut=False``: the native display).
     """
 
     def __init__(
@@ -144,6 +152,7 @@ class SimulatedDisplay:
         *,
         bit_depth: int = 8,
         video_lut_bits: int = 16,
+        lut_box_bits: int = DEFAULT_LUT_BOX_BITS,
         clock: Clock | None = None,
         pipeline_delay_s: float = 0.0,
         response_time_s: float | None = None,
@@ -154,6 +163,7 @@ class SimulatedDisplay:
         check_bit_depth(bit_depth)
         self.bit_depth = int(bit_depth)
         self.video_lut = VideoLUTStage(video_lut_bits)
+        self.lut_box = LUTBoxStage(lut_box_bits)
         self.clock: Clock = clock if clock is not None else SimulatedClock()
         if not (math.isfinite(pipeline_delay_s) and pipeline_delay_s >= 0.0):
             raise ValueError(f"pipeline_delay_s must be finite and >= 0, got {pipeline_delay_s}")
@@ -210,11 +220,16 @@ class SimulatedDisplay:
         self.video_lut.load(curves)
         self.show_patch(self._shown)
 
+    def load_lut3d(self, lut: LUT3D | None) -> None:
+        """Load a 3-D LUT into the LUT box (``None``: bypass); the panel follows at once."""
+        self.lut_box.load(lut)
+        self.show_patch(self._shown)
+
     def _panel_codes(
         self, RGB: ArrayLike, name: str = "RGB", through_video_lut: bool = True
     ) -> np.ndarray:
         V = quantise_code_values(as_code_values(RGB, name), self.bit_depth)
-        return self.video_lut.apply(V) if through_video_lut else V
+        return self.video_lut.apply(self.lut_box.apply(V)) if through_video_lut else V
 
     def linear_drive(self, RGB: ArrayLike, *, through_video_lut: bool = True) -> np.ndarray:
         """Return the effective linear channel drives for normalised code values.
