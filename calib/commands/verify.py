@@ -14,11 +14,87 @@ from typing import Any
 
 import click
 
-from calib.commands.options import click_progress, device_options, terminal_prompt
+from calib.commands.options import click_progress, device_options, given_options, terminal_prompt
 
 #: ``--against`` and ``--criteria`` choices (kept here, without numpy, for ``--help``).
 AGAINST = ("profile", "srgb", "rec709", "display-p3", "adobe-rgb")
 CRITERIA = ("displaycal", "displaycal-recommended", "iso14861")
+#: The options that say what a ``--lut3d`` was built for (those of ``calib lut3d``).
+LUT3D_OPTIONS = ("source", "tone", "white", "intent", "input_range", "lut3d_in")
+
+
+def _lut3d_options(function: Any) -> Any:
+    """``--lut3d FILE`` and what the LUT was built for (as ``calib lut3d`` was told)."""
+    options = [
+        click.option(
+            "--lut3d",
+            "lut3d",
+            type=click.Path(dir_okay=False, path_type=Path),
+            default=None,
+            help="Show each patch through this 3-D LUT (.cube …); the chart is --source "
+            "content and each patch is compared with the colour the LUT was built for.",
+        ),
+        click.option(
+            "--lut3d-in",
+            "lut3d_in",
+            type=click.Choice(["software", "display"]),
+            default="software",
+            show_default=True,
+            help="software: the generator applies the LUT (at its link's depth); display: "
+            "the built-in simulated display's LUT box does (--meter sim only).",
+        ),
+        click.option(
+            "--source",
+            default="rec709",
+            show_default=True,
+            help="With --lut3d: the LUT's source space (rec709, srgb, display-p3, dci-p3, "
+            "rec2020 or an RGB FILE.icc).",
+        ),
+        click.option("--tone", default=None, help="With --lut3d: its source tone [bt1886]."),
+        click.option(
+            "--white",
+            type=click.Choice(["native", "source"]),
+            default="native",
+            help="With --lut3d: its --white [native].",
+        ),
+        click.option(
+            "--intent",
+            type=click.Choice(["relative", "absolute"]),
+            default="relative",
+            help="With --lut3d: its --intent [relative].",
+        ),
+        click.option(
+            "--input-range",
+            type=click.Choice(["full", "video"]),
+            default="full",
+            help="With --lut3d: its --input-range [full].",
+        ),
+    ]
+    for option in reversed(options):
+        function = option(function)
+    return function
+
+
+def _lut3d_spec(lut3d: Path | None, options: dict[str, Any]) -> Any:
+    """Return the ``--lut3d`` spec (None without one); refuse options given without it."""
+    from calib.errors import CalibError
+    from calib.verification.lut3d import LUT3DVerify
+
+    given = given_options()
+    values = {name: options.pop(name) for name in LUT3D_OPTIONS}
+    if lut3d is None:
+        stray = [name for name in LUT3D_OPTIONS if name in given]
+        if stray:
+            flag = "--" + stray[0].replace("_", "-")
+            raise CalibError(f"{flag} is for --lut3d FILE (the patches shown through a 3-D LUT)")
+        return None
+    if "against" in given:
+        raise CalibError(
+            "--against and --lut3d: the LUT's patches are compared with its --source "
+            "colours; give --source (with --lut3d) or --against (without), not both"
+        )
+    where = values.pop("lut3d_in")
+    return LUT3DVerify(lut3d, where=where, **values)
 
 
 @click.command("verify")
@@ -75,6 +151,7 @@ CRITERIA = ("displaycal", "displaycal-recommended", "iso14861")
     default=None,
     help="Readings to write, journalled as they arrive (default: PROFILE.verify.ti3).",
 )
+@_lut3d_options
 @click.option("--json", "as_json", is_flag=True, help="Print the report as one JSON object.")
 def command(
     profile: Path,
@@ -85,6 +162,7 @@ def command(
     html_path: Path | None,
     output: Path | None,
     as_json: bool,
+    lut3d: Path | None,
     **options: Any,
 ) -> None:
     """Verify PROFILE.icc: measure a chart the profile was not fitted to and compare.
@@ -92,6 +170,8 @@ def command(
     The profile's calibration curves (vcgt) are applied while measuring. Each patch is
     compared with what the profile predicts (--against profile) or with the colour of
     reference-space content (--against srgb …); the figures are judged by --criteria.
+    With --lut3d OUT.cube the chart is --source content shown through the 3-D LUT and
+    compared with the colours the LUT was built to give (the vcgt is then not loaded).
     """
     from calib.specs import specs_from_options
     from calib.verification.figures import parse_delta_E
@@ -99,6 +179,7 @@ def command(
     from calib.verification.run import VerifySpec, verify_profile
 
     formulas = parse_delta_E(delta_e)
+    through = _lut3d_spec(lut3d, options)
     device_spec = specs_from_options(options).devices
     spec = VerifySpec(
         profile=profile,
@@ -108,6 +189,7 @@ def command(
         formulas=formulas,
         output=output,
         seed=device_spec.seed,
+        lut3d=through,
     )
     progress = click_progress(sys.stderr.isatty() and not as_json)
     try:

@@ -25,6 +25,7 @@ from calib.errors import CalibError
 from calib.specs import DEFAULT_SETTLE_S, DeviceSpec
 from calib.verification.charts import Chart, load_chart
 from calib.verification.expected import ProfileColour, expected_patches
+from calib.verification.lut3d import LUT3DThrough, LUT3DVerify
 from calib.verification.report import VerificationReport, build_report, gamut_section
 from drivers.base import DriverError, PatternGenerator
 
@@ -55,6 +56,8 @@ class VerifySpec:
     formulas: tuple[str, ...] = ("2000",)
     output: Path | None = None
     seed: int = 0
+    #: ``--lut3d``: the chart is source content shown through this 3-D LUT.
+    lut3d: LUT3DVerify | None = None
 
     @property
     def journal_path(self) -> Path:
@@ -190,13 +193,18 @@ def verify_profile(
     profile = read_verified_profile(spec.profile)
     colour = ProfileColour(profile, str(spec.profile))
     chart = load_chart(spec.chart, seed=spec.seed)
-    expected = expected_patches(colour, chart.RGB, spec.against)
+    through = None
+    if spec.lut3d is not None:
+        through = LUT3DThrough.prepare(spec.lut3d, spec.profile, chart.RGB, device_spec.meter)
+        expected = through.expected
+    else:
+        expected = expected_patches(colour, chart.RGB, spec.against)
     RGB, ids = _measured_chart(chart, expected.RGB_sent)
     if devices is None:
         devices, timing = open_devices(device_spec, ask=ask)
     else:
         timing = Timing(settle_time_s=device_spec.settle_time_s or DEFAULT_SETTLE_S)
-    curves = profile.vcgt
+    curves = profile.vcgt if through is None else None  # a LUT holds the vcgt it needs
     notes: list[str] = []
     journal_path = spec.journal_path
     with contextlib.ExitStack() as cleanup:
@@ -209,9 +217,13 @@ def verify_profile(
                 f"Calibration    the profile's vcgt ({len(curves)} entries) loaded: "
                 f"{describe(devices.generator)}"
             )
+        if through is not None:
+            through.attach(devices, cleanup)
+            notes.extend(through.notes)
+        against = spec.against if through is None else through.against
         keywords = {
             "TRISTIM_VERIFY": json.dumps(
-                {"profile": str(spec.profile), "chart": chart.name, "against": spec.against}
+                {"profile": str(spec.profile), "chart": chart.name, "against": against}
             )
         }
         journal = _new_journal(journal_path, devices.meter.identity, keywords)
@@ -239,8 +251,8 @@ def verify_profile(
         device=_device_line(device_spec, instrument),
         profile=f"{spec.profile.name} ({profile.description or 'no description'})",
         chart=f"{chart.name} ({len(chart)} patches)",
-        against=spec.against,
-        gamut=gamut_section(colour, spec.against),
+        against=against,
+        gamut=gamut_section(colour, spec.against if through is None else through.gamut_reference),
         measurements=str(journal_path),
         notes=tuple(notes),
     )
