@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from calib.errors import CalibError
 from calib.specs import DEFAULT_SETTLE_S, DeviceSpec
 from calib.verification.charts import Chart, load_chart
-from calib.verification.expected import ProfileColour, expected_patches
+from calib.verification.expected import ExpectedPatches, ProfileColour, expected_patches
 from calib.verification.lut3d import LUT3DThrough, LUT3DVerify
 from calib.verification.report import VerificationReport, build_report, gamut_section
 from drivers.base import DriverError, PatternGenerator
@@ -171,6 +171,16 @@ def _measure(
     return XYZ
 
 
+def _expected(
+    spec: VerifySpec, colour: ProfileColour, chart: Chart, meter: str
+) -> tuple[ExpectedPatches, LUT3DThrough | None]:
+    """Return the patches to send and their colours: the profile's, a space's or a LUT's."""
+    if spec.lut3d is None:
+        return expected_patches(colour, chart.RGB, spec.against), None
+    through = LUT3DThrough.prepare(spec.lut3d, spec.profile, chart.RGB, meter)
+    return through.expected, through
+
+
 def verify_profile(
     spec: VerifySpec,
     device_spec: DeviceSpec,
@@ -193,12 +203,7 @@ def verify_profile(
     profile = read_verified_profile(spec.profile)
     colour = ProfileColour(profile, str(spec.profile))
     chart = load_chart(spec.chart, seed=spec.seed)
-    through = None
-    if spec.lut3d is not None:
-        through = LUT3DThrough.prepare(spec.lut3d, spec.profile, chart.RGB, device_spec.meter)
-        expected = through.expected
-    else:
-        expected = expected_patches(colour, chart.RGB, spec.against)
+    expected, through = _expected(spec, colour, chart, device_spec.meter)
     RGB, ids = _measured_chart(chart, expected.RGB_sent)
     if devices is None:
         devices, timing = open_devices(device_spec, ask=ask)
