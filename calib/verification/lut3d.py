@@ -34,10 +34,20 @@ if TYPE_CHECKING:
     from calib.lut3d.build import SourceMapping
     from profiles.lut3d import LUT3D
 
-__all__ = ["LUT3D_PATHS", "LUT3DThrough", "LUT3DVerify", "lut3d_expected", "read_verified_lut"]
+__all__ = [
+    "LUT3D_PATHS",
+    "LUT3D_WHITES",
+    "LUT3DThrough",
+    "LUT3DVerify",
+    "lut3d_expected",
+    "read_verified_lut",
+]
 
 #: Where the LUT is applied: by the generator in software, or in the simulated display.
 LUT3D_PATHS = ("software", "display")
+
+#: White references measured (their mean is the white the readings are relative to).
+LUT3D_WHITES = 4
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from calib.errors import CalibError
 from calib.specs import DEFAULT_SETTLE_S, DeviceSpec
 from calib.verification.charts import Chart, load_chart
 from calib.verification.expected import ExpectedPatches, ProfileColour, expected_patches
-from calib.verification.lut3d import LUT3DThrough, LUT3DVerify
+from calib.verification.lut3d import LUT3D_WHITES, LUT3DThrough, LUT3DVerify
 from calib.verification.report import VerificationReport, build_report, gamut_section
 from drivers.base import DriverError, PatternGenerator
 
@@ -97,14 +97,21 @@ def _with_curves(
         raise CalibError(f"{name}: its vcgt cannot be loaded: {exc}") from None
 
 
-def _measured_chart(chart: Chart, RGB_sent: NDArray[np.float64]) -> tuple[NDArray, list[str]]:
+def _measured_chart(
+    chart: Chart, RGB_sent: NDArray[np.float64], whites: int = 0
+) -> tuple[NDArray, list[str]]:
     """The RGB to measure: white and black first (the runner's drift and freeze checks
-    want them early), then the chart; the sample ids are 1…N in chart order."""
+    want them early), then the chart; the sample ids are 1…N in chart order.
+
+    ``whites`` white references are measured even when the chart has a white (their mean
+    is the white the readings are relative to: its noise moves every patch alike)."""
     extra = [
         level for level in (1.0, 0.0) if not np.any(np.all(np.abs(RGB_sent - level) < 1e-6, axis=1))
     ]
+    if whites:
+        extra = [1.0] * whites + [level for level in extra if level != 1.0]
     RGB = (
-        np.concatenate([np.full((len(extra), 3), v) for v in extra] + [RGB_sent])
+        np.concatenate([np.full((1, 3), v) for v in extra] + [RGB_sent])
         if extra
         else RGB_sent
     )
@@ -204,7 +211,7 @@ def verify_profile(
     colour = ProfileColour(profile, str(spec.profile))
     chart = load_chart(spec.chart, seed=spec.seed)
     expected, through = _expected(spec, colour, chart, device_spec.meter)
-    RGB, ids = _measured_chart(chart, expected.RGB_sent)
+    RGB, ids = _measured_chart(chart, expected.RGB_sent, 0 if through is None else LUT3D_WHITES)
     if devices is None:
         devices, timing = open_devices(device_spec, ask=ask)
     else:
@@ -250,7 +257,7 @@ def verify_profile(
         measured_XYZ_cd_m2=XYZ[extra:],
         formulas=formulas,
         criteria=spec.criteria,
-        white_XYZ_cd_m2=white[0] if len(white) else None,
+        white_XYZ_cd_m2=white.mean(axis=0) if len(white) else None,
         black_XYZ_cd_m2=black[0] if len(black) else None,
         title=f"Verification of {spec.profile.name}",
         device=_device_line(device_spec, instrument),

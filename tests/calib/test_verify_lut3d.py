@@ -16,7 +16,7 @@ from calib.lut3d import LUT3DSpec, build_lut3d
 from calib.specs import DeviceSpec, run_specs
 from calib.verification.charts import load_chart
 from calib.verification.figures import PCS_to_Lab, measured_to_PCS
-from calib.verification.lut3d import LUT3DVerify, _mapping, lut3d_expected
+from calib.verification.lut3d import LUT3D_WHITES, LUT3DVerify, _mapping, lut3d_expected
 from calib.verification.run import VerifySpec, verify_profile
 from drivers.sim import make_simulation
 from profiles.argyll import read_ti3
@@ -98,7 +98,7 @@ def test_a_noise_free_meter_reports_the_truth(made, tmp_path, where):
     assert 0.1 < true_mean < 2.0  # the LUT is good, not perfect (gamut, a 17³ grid)
     assert report.against == "rec709 through the 3-D LUT"
     assert any(where_word in " ".join(report.notes) for where_word in ("software", "LUT box"))
-    assert len(read_ti3(spec.journal_path).RGB) == len(chart)  # its white and black are in it
+    assert len(read_ti3(spec.journal_path).RGB) == len(chart) + LUT3D_WHITES  # white references
 
 
 def test_both_paths_give_the_same_readings_within_quantisation(made, tmp_path):
