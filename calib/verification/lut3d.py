@@ -101,11 +101,15 @@ def _mapping(spec: LUT3DVerify, profile: Path) -> SourceMapping:
 
 
 def lut3d_expected(mapping: SourceMapping, chart_RGB: ArrayLike) -> ExpectedPatches:
-    """Return the patches to send (the chart's code values) and their expected colours."""
+    """Return the patches to send and their expected colours.
+
+    The chart's values are the source's levels, black 0 to white 1: sent as they are in
+    full range, as 16..235 of 255 in video range (``--input-range video``).
+    """
     from calib.lut3d.spaces import adaptation_to_PCS, to_range
     from calib.verification.figures import measured_to_PCS
 
-    code = np.asarray(chart_RGB, dtype=np.float64).reshape(-1, 3)
+    code = to_range(np.asarray(chart_RGB, dtype=np.float64).reshape(-1, 3), mapping.input_range)
     PCS = mapping.code_to_PCS(code)
     white_PCS = mapping.code_to_PCS(to_range(np.ones((1, 3)), mapping.input_range))[0]
     outside = ~np.asarray(mapping.display_inside(PCS), dtype=bool)

@@ -182,3 +182,47 @@ def test_bad_input_gets_one_line_errors(made, tmp_path):
         assert message in result.stderr, (args, result.stderr)
         assert "Traceback" not in result.stderr
         assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+@pytest.mark.parametrize(
+    ("built", "told", "distinct"),
+    [
+        # the IPS white is near D65: its source white is about its native one
+        ({"white": "source"}, {"white": "source"}, False),
+        ({"tone": "gamma:2.2"}, {"tone": "gamma:2.2"}, True),
+        ({"input_range": "video", "output_range": "full"}, {"input_range": "video"}, True),
+    ],
+)
+def test_what_the_lut_was_built_for_is_what_is_expected(made, tmp_path, built, told, distinct):
+    profile, _ = made
+    cube = tmp_path / "t.cube"
+    write_lut3d(cube, LUT3D(build_lut3d(LUT3DSpec(profile, size=33, **built)).table))
+    display, meter, generator = make_simulation("ips", colorimeter_kwargs=NOISE_FREE)
+    spec = VerifySpec(profile, output=tmp_path / "t.ti3", lut3d=LUT3DVerify(cube, **told))
+    report = verify_profile(
+        spec,
+        DeviceSpec(preset="ips", settle_time_s=1.0),
+        devices=Devices(generator, meter, display.clock),
+    )
+    chart = load_chart("extended")
+    sent = np.array([row.RGB_sent for row in report.patches])
+    if told.get("input_range") == "video":  # the chart's levels as 16..235
+        np.testing.assert_allclose(sent, (16 + 219 * chart.RGB) / 255)
+    truth = software_truth(cube, sent)
+    white = software_truth(cube, np.ones((1, 3)))[0]
+    expected_Lab = np.array([row.expected_Lab for row in report.patches])
+    dE = delta_E2000(expected_Lab, truth_Lab(truth, white))
+    assert report.figures.delta_E["2000"]["mean"] == pytest.approx(float(dE.mean()), abs=0.02)
+    inside = ~np.array([row.out_of_gamut for row in report.patches])
+    assert float(dE[inside].mean()) < 0.6  # the LUT does what it was built for
+    if not distinct:
+        return
+    # told something else, the same LUT misses
+    wrong = VerifySpec(profile, output=tmp_path / "w.ti3", lut3d=LUT3DVerify(cube))
+    display, meter, generator = make_simulation("ips", colorimeter_kwargs=NOISE_FREE)
+    missed = verify_profile(
+        wrong,
+        DeviceSpec(preset="ips", settle_time_s=1.0),
+        devices=Devices(generator, meter, display.clock),
+    )
+    assert missed.figures.delta_E["2000"]["mean"] > report.figures.delta_E["2000"]["mean"] + 0.3
