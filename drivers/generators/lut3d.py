@@ -14,18 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from drivers.base import PatternGenerator
-from drivers.generators.calibrated import max_bit_depth
+from drivers.base import Closing, PatternGenerator
+from drivers.generators.calibrated import _check_bits, max_bit_depth
 from drivers.generators.registry import GeneratorOptionError
 from profiles.lut3d import LUT3D
 
 __all__ = ["SoftwareLUT3D", "lut3d_code_values"]
-
-
-def _check_bits(bits: object, what: str) -> int:
-    if isinstance(bits, bool) or not isinstance(bits, int) or not 1 <= bits <= 16:
-        raise GeneratorOptionError(f"{what} must be an integer in 1..16, got {bits!r}")
-    return bits
 
 
 def lut3d_code_values(
@@ -41,15 +35,17 @@ def lut3d_code_values(
     values = np.asarray([float(v) for v in RGB], dtype=np.float64)
     if values.shape != (3,) or not np.all(np.isfinite(values)):
         raise GeneratorOptionError(f"RGB must be 3 finite values, got {tuple(RGB)!r}")
-    top = float(2 ** _check_bits(bit_depth, "bit depth") - 1)
+    _check_bits(bit_depth, "bit depth")
+    _check_bits(link_bits, "link bit depth")
+    top = float(2**bit_depth - 1)
     nominal = np.round(np.clip(values, 0.0, 1.0) * top) / top
     looked_up = np.clip(lut.apply(nominal, method="tetrahedral"), 0.0, 1.0)
-    link_top = float(2 ** _check_bits(link_bits, "link bit depth") - 1)
+    link_top = float(2**link_bits - 1)
     sent = np.round(looked_up * link_top) / link_top
     return (float(sent[0]), float(sent[1]), float(sent[2]))
 
 
-class SoftwareLUT3D:
+class SoftwareLUT3D(Closing):
     """Show every patch (and its background) through a 3-D LUT.
 
     Meets :class:`drivers.base.PatternGenerator`.
@@ -79,18 +75,13 @@ class SoftwareLUT3D:
         self, generator: PatternGenerator, lut: LUT3D, *, link_bits: int | None = None
     ) -> None:
         bits = max_bit_depth(generator) if link_bits is None else link_bits
-        self.link_bits = _check_bits(bits, "link bit depth")
+        _check_bits(bits, "link bit depth")
+        self.link_bits = int(bits)
         self.generator = generator
         self.lut = lut
 
     def __repr__(self) -> str:
         return f"SoftwareLUT3D({self.generator!r}, {self.lut.size}³, link_bits={self.link_bits})"
-
-    def __enter__(self) -> SoftwareLUT3D:
-        return self
-
-    def __exit__(self, *exc_info: object) -> None:
-        self.close()
 
     @property
     def identity(self) -> str:
