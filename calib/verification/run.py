@@ -110,11 +110,7 @@ def _measured_chart(
     ]
     if whites:
         extra = [1.0] * whites + [level for level in extra if level != 1.0]
-    RGB = (
-        np.concatenate([np.full((1, 3), v) for v in extra] + [RGB_sent])
-        if extra
-        else RGB_sent
-    )
+    RGB = np.concatenate([np.full((1, 3), v) for v in extra] + [RGB_sent]) if extra else RGB_sent
     ids = [f"ref{i + 1}" for i in range(len(extra))] + [str(i + 1) for i in range(len(chart))]
     return RGB.reshape(-1, 3), ids
 
