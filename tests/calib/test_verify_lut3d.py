@@ -21,7 +21,7 @@ from calib.verification.run import VerifySpec, verify_profile
 from drivers.sim import make_simulation
 from profiles.argyll import read_ti3
 from profiles.icc import read_profile
-from profiles.lut3d import LUT3D, write_lut3d
+from profiles.lut3d import LUT3D, read_lut3d, write_lut3d
 from tests.helpers import run_calib_in_process
 
 SMALL_PLAN = {"patches": 8, "verify": 4, "grey_steps": 5, "ramp_steps": 4, "settle_time_s": 0.1}
@@ -87,8 +87,9 @@ def test_a_noise_free_meter_reports_the_truth(made, tmp_path, where):
     if where == "software":
         truth = software_truth(cube, chart.RGB)
         white = software_truth(cube, np.ones((1, 3)))[0]
-    else:  # the display's truth through its own LUT box
-        display.load_lut3d(LUT3D(colour.io.read_LUT(str(cube)).table))
+    else:  # the display's truth through its own LUT box (unloaded after the run)
+        assert display.lut_box.lut is None
+        display.load_lut3d(read_lut3d(cube))
         truth, white = display.XYZ_cd_m2(chart.RGB), display.XYZ_cd_m2(np.ones(3))
     measured = np.array([row.measured_XYZ_cd_m2 for row in report.patches])
     np.testing.assert_allclose(measured, truth, rtol=2e-3, atol=2e-3)
