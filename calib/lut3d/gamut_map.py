@@ -72,19 +72,33 @@ _LINEAR_TOLERANCE = 1e-6
 Inside = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
 
 
+#: Oklab's XYZ (D65) → LMS and LMS' → Lab matrices (Ottosson 2020, as colour-science's
+#: ``colour.models.oklab`` has them; tested equal).
+_OKLAB_XYZ_TO_LMS = (
+    (0.8189330101, 0.3618667424, -0.1288597137),
+    (0.0329845436, 0.9293118715, 0.0361456387),
+    (0.0482003018, 0.2643662691, 0.6338517070),
+)
+_OKLAB_LMS_TO_LAB = (
+    (0.2104542553, 0.7936177850, -0.0040720468),
+    (1.9779984951, -2.4285922050, 0.4505937099),
+    (0.0259040371, 0.7827717662, -0.8086757660),
+)
+
+#: CIE D65, xy (the CIE 1931 observer's, as colour-science's ``CCS_ILLUMINANTS``).
+_D65_xy = (0.3127, 0.3290)
+
+
 def _matrices() -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    import colour
-    from colour.models.oklab import MATRIX_1_XYZ_TO_LMS, MATRIX_2_LMS_TO_LAB
-
     from calib.colorimetry import D50_XYZ
+    from profiles.icc.build import matrix_adaptation_Bradford
 
-    D65 = colour.xy_to_XYZ(colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"])
-    adapt = colour.adaptation.matrix_chromatic_adaptation_VonKries(
-        np.asarray(D50_XYZ), D65, transform="Bradford"
-    )
-    to_LMS = np.asarray(MATRIX_1_XYZ_TO_LMS @ adapt, dtype=np.float64)
+    x, y = _D65_xy
+    D65 = np.array([x / y, 1.0, (1.0 - x - y) / y])
+    adapt = matrix_adaptation_Bradford(np.asarray(D50_XYZ), D65)
+    to_LMS = np.asarray(np.asarray(_OKLAB_XYZ_TO_LMS) @ adapt, dtype=np.float64)
     inverse = np.asarray(np.linalg.inv(to_LMS), dtype=np.float64)
-    return to_LMS, inverse, np.asarray(MATRIX_2_LMS_TO_LAB, dtype=np.float64)
+    return to_LMS, inverse, np.asarray(_OKLAB_LMS_TO_LAB, dtype=np.float64)
 
 
 _PCS_TO_LMS, _LMS_TO_PCS, _LMS_TO_LAB = _matrices()

@@ -1,7 +1,8 @@
 """Source spaces of a video 3-D LUT: their primaries, white and code-value ranges.
 
 A source is a named RGB space (``rec709``, ``srgb``, ``display-p3``, ``dci-p3``,
-``rec2020``: colour-science's ``RGB_COLOURSPACES`` primaries and white) or an RGB ICC
+``rec2020``: colour-science's ``RGB_COLOURSPACES`` primaries and white, as the table of
+:data:`calib.gamut.references.REFERENCE_SPACES` holds them; no colour-science import) or an RGB ICC
 profile (``FILE.icc``), whose own forward transform, tone curves included, defines its
 colours. The PCS is the ICC one: XYZ adapted to D50, the display white at Y = 1.
 """
@@ -27,7 +28,7 @@ __all__ = [
     "to_range",
 ]
 
-#: ``--source`` name -> colour-science ``RGB_COLOURSPACES`` key.
+#: ``--source`` name -> colour-science ``RGB_COLOURSPACES`` key (tested equal to it).
 SOURCE_SPACES: dict[str, str] = {
     "rec709": "ITU-R BT.709",
     "srgb": "sRGB",
@@ -73,15 +74,26 @@ class SourceSpace:
         return self.colour is not None
 
 
-def _named(name: str) -> SourceSpace:
-    import colour
+#: ``--source`` name -> :data:`~calib.gamut.references.REFERENCE_SPACES` key (BT.709
+#: has sRGB's primaries and white).
+_REFERENCE_KEY = {"rec709": "srgb"}
 
-    space = colour.RGB_COLOURSPACES[SOURCE_SPACES[name]]
-    matrix = np.asarray(
-        colour.normalised_primary_matrix(space.primaries, space.whitepoint), dtype=np.float64
-    )
-    white = np.asarray(colour.xy_to_XYZ(space.whitepoint), dtype=np.float64)
-    return SourceSpace(name, matrix, white)
+
+def _xy_to_XYZ(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return XYZ with Y = 1 of chromaticities xy (..., 2)."""
+    x, y = xy[..., 0], xy[..., 1]
+    return np.stack([x / y, np.ones_like(x), (1.0 - x - y) / y], axis=-1)
+
+
+def _named(name: str) -> SourceSpace:
+    from calib.gamut.references import REFERENCE_SPACES
+
+    space = REFERENCE_SPACES[_REFERENCE_KEY.get(name, name)]
+    primaries = _xy_to_XYZ(np.asarray(space.primaries, dtype=np.float64)).T
+    white = _xy_to_XYZ(np.asarray(space.whitepoint, dtype=np.float64))
+    # the normalised primary matrix: the primaries (Y = 1) scaled to sum to the white
+    matrix = primaries * np.linalg.solve(primaries, white)
+    return SourceSpace(name, np.asarray(matrix, dtype=np.float64), white)
 
 
 def read_RGB_profile(path: Path, what: str, missing: str = "") -> ICCProfile:
@@ -123,14 +135,9 @@ def _D50() -> NDArray[np.float64]:
 
 def _adaptation(from_XYZ: ArrayLike, to_XYZ: ArrayLike) -> NDArray[np.float64]:
     """Return the Bradford 3×3 adaptation from one white to another."""
-    import colour
+    from profiles.icc.build import matrix_adaptation_Bradford
 
-    return np.asarray(
-        colour.adaptation.matrix_chromatic_adaptation_VonKries(
-            np.asarray(from_XYZ), np.asarray(to_XYZ), transform="Bradford"
-        ),
-        dtype=np.float64,
-    )
+    return np.asarray(matrix_adaptation_Bradford(from_XYZ, to_XYZ), dtype=np.float64)
 
 
 def parse_source(text: str) -> SourceSpace:

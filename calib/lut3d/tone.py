@@ -30,7 +30,16 @@ from numpy.typing import NDArray
 
 from calib.errors import CalibError
 
-__all__ = ["TONE_HELP", "DisplayTone", "Tone", "decode", "parse_lut_tone"]
+__all__ = [
+    "TONE_HELP",
+    "DisplayTone",
+    "Tone",
+    "decode",
+    "eotf_ST2084",
+    "eotf_inverse_ST2084",
+    "eotf_sRGB",
+    "parse_lut_tone",
+]
 
 TONE_HELP = "bt1886, bt1886:G, gamma:G, srgb, pq, pq:clip, pq:rolloff or native"
 
@@ -108,14 +117,43 @@ def _bt1886(V: NDArray[np.float64], gamma: float, black_Y: float) -> NDArray[np.
     return a * np.maximum(V + b, 0.0) ** gamma
 
 
+#: SMPTE ST 2084 constants (m1, m2, c1, c2, c3).
+_PQ_M1, _PQ_M2 = 2610.0 / 16384.0, 2523.0 / 4096.0 * 128.0
+_PQ_C1, _PQ_C2, _PQ_C3 = 3424.0 / 4096.0, 2413.0 / 4096.0 * 32.0, 2392.0 / 4096.0 * 32.0
+
+#: ST 2084's peak, cd/m².
+_PQ_PEAK_CD_M2 = 10000.0
+
+
+def eotf_ST2084(E: NDArray[np.float64] | float) -> NDArray[np.float64]:
+    """Return the luminance, cd/m², of PQ code values ``E`` (0..1): SMPTE ST 2084's EOTF.
+
+    >>> eotf_ST2084(np.array([0.0, 0.508, 1.0])).round(1).tolist()
+    [0.0, 100.1, 10000.0]
+    """
+    power = np.clip(np.asarray(E, dtype=np.float64), 0.0, 1.0) ** (1.0 / _PQ_M2)
+    linear = np.maximum(power - _PQ_C1, 0.0) / (_PQ_C2 - _PQ_C3 * power)
+    return np.asarray(_PQ_PEAK_CD_M2 * linear ** (1.0 / _PQ_M1), dtype=np.float64)
+
+
+def eotf_inverse_ST2084(L_cd_m2: NDArray[np.float64] | float) -> NDArray[np.float64]:
+    """Return the PQ code value of luminance ``L_cd_m2``: ST 2084's inverse EOTF."""
+    Y = (np.maximum(np.asarray(L_cd_m2, dtype=np.float64), 0.0) / _PQ_PEAK_CD_M2) ** _PQ_M1
+    return np.asarray(((_PQ_C1 + _PQ_C2 * Y) / (1.0 + _PQ_C3 * Y)) ** _PQ_M2, dtype=np.float64)
+
+
+def eotf_sRGB(V: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return the linear light of sRGB code values (IEC 61966-2-1's decoding)."""
+    return np.where(V <= 0.04045, V / 12.92, ((V + 0.055) / 1.055) ** 2.4)
+
+
 def _pq_rolloff(
     V: NDArray[np.float64], white_cd_m2: float, black_cd_m2: float
 ) -> NDArray[np.float64]:
     """ITU-R BT.2390 EETF (source range 0..10000 cd/m²) to the display's black..white, cd/m²."""
-    import colour
 
     def pq(L: float) -> float:
-        return float(colour.models.eotf_inverse_ST2084(L))
+        return float(eotf_inverse_ST2084(L))
 
     max_lum, min_lum = pq(white_cd_m2), pq(black_cd_m2)
     knee = 1.5 * max_lum - 0.5
@@ -131,12 +169,10 @@ def _pq_rolloff(
     else:  # a display this dim: BT.2390 has no knee below 0; scale in PQ
         E = E * max_lum
     E = E + min_lum * np.clip(1.0 - E / max_lum, 0.0, 1.0) ** 4  # zero at the peak
-    return np.asarray(colour.models.eotf_ST2084(E), dtype=np.float64)
+    return eotf_ST2084(E)
 
 
 def _pq(tone: Tone, V: NDArray[np.float64], display: DisplayTone) -> NDArray[np.float64]:
-    import colour
-
     if display.white_cd_m2 is None:
         raise CalibError(
             "--tone pq needs the display's white luminance, and the profile has no lumi tag"
@@ -145,7 +181,7 @@ def _pq(tone: Tone, V: NDArray[np.float64], display: DisplayTone) -> NDArray[np.
     if tone.kind == "pq-rolloff":
         L_cd_m2 = _pq_rolloff(V, white, display.black_Y * white)
     else:
-        L_cd_m2 = np.minimum(np.asarray(colour.models.eotf_ST2084(V), dtype=np.float64), white)
+        L_cd_m2 = np.minimum(eotf_ST2084(V), white)
     return L_cd_m2 / white
 
 
@@ -165,9 +201,7 @@ def decode(tone: Tone, V: NDArray[np.float64], display: DisplayTone) -> NDArray[
     if tone.kind == "gamma":
         return black + (1.0 - black) * V ** (tone.value or 2.2)
     if tone.kind == "srgb":
-        import colour
-
-        return black + (1.0 - black) * np.asarray(colour.models.eotf_sRGB(V), dtype=np.float64)
+        return black + (1.0 - black) * eotf_sRGB(V)
     if tone.kind in ("pq-clip", "pq-rolloff"):
         return _pq(tone, V, display)
     if tone.kind == "native":
