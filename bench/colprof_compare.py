@@ -81,6 +81,7 @@ CALIB_MODELS = (
     "matrix-gog",
     "matrix-para",
     "matrix-shaper",
+    "lut-para",
     "lut",
     "auto",
 )
