@@ -103,10 +103,12 @@ def run_tristim(preset: str, tone: str, work: Path, seed: int) -> dict[str, obje
     report = json.loads(result.stdout)
     phases = report["calibration"]["readings"]
     readings = int(phases["characterisation"]) + int(phases["refinement"])
+    latency_readings = int(phases.get("latency", 0))  # the settle-time measurement first
     profile_readings = int(report.get("readings", {}).get("profile", 0))
     score = score_cal_file(preset, profile.with_suffix(".cal"), D65_XY, tone)
     return _row(preset, tone, "tristim", f"s{seed}", score, readings=readings,
-                profile_readings=profile_readings, phases=phases, seconds=round(seconds, 1),
+                profile_readings=profile_readings, latency_readings=latency_readings,
+                phases=phases, seconds=round(seconds, 1),
                 met=report["calibration"].get("met"))  # fmt: skip
 
 
@@ -304,14 +306,14 @@ GOAL_MARGIN = 0.05
 def goals(rows: list[dict]) -> str:
     """Return issue 10's goals per display and target as a Markdown table (or "").
 
-    Readings: the whole tristim run (calibration + profile) under ``dispcal -ql``'s
+    Readings: the whole tristim run (latency + calibration + profile) under ``dispcal -ql``'s
     calibration, and the calibration part at most a third of it. Accuracy: every figure of
     :data:`GOAL_FIGURES` at most ``dispcal -qm``'s + 0.05.
     """
     by_key = {(r["display"], r["tone"], _label(r)): r for r in rows}
     lines = [
-        "| display | tone | tristim | calibration + profile | dispcal -ql | readings goal "
-        "| figures worse than dispcal -qm + 0.05 |",
+        "| display | tone | tristim | latency + calibration + profile | dispcal -ql "
+        "| readings goal | figures worse than dispcal -qm + 0.05 |",
         "|---|---|---|---|---|---|---|",
     ]
     for display, tone, label in sorted(by_key):
@@ -322,7 +324,8 @@ def goals(rows: list[dict]) -> str:
         if not label.startswith("tristim") or low is None or medium is None:
             continue
         ours = by_key[(display, tone, label)]
-        total = ours["readings"] + ours.get("profile_readings", 0)
+        latency = ours.get("latency_readings", 0)
+        total = latency + ours["readings"] + ours.get("profile_readings", 0)
         met = total < low["readings"] and 3 * ours["readings"] <= low["readings"]
         worse = [
             f"{name} {ours['score'][key]:.2f} vs {medium['score'][key]:.2f}"
@@ -330,7 +333,7 @@ def goals(rows: list[dict]) -> str:
             if ours["score"][key] > medium["score"][key] + GOAL_MARGIN
         ]
         lines.append(
-            f"| {display} | {tone} | {label[8:]} | {ours['readings']} + "
+            f"| {display} | {tone} | {label[8:]} | {latency} + {ours['readings']} + "
             f"{ours.get('profile_readings', 0)} = {total} | {low['readings']} | "
             f"{'met' if met else 'missed'} | {'; '.join(worse) or 'none'} |"
         )

@@ -34,7 +34,7 @@ from calib.journal import (
     resumed_specs,
     setup_json,
 )
-from calib.patches import Plan, PlanSpec, grow_plan_for_lut, make_plan
+from calib.patches import Plan, PlanSpec, grown_plan, make_plan, plan_readings
 from calib.records import CalibrationReport, FitResult, Measurements, PatchCounts, Timing
 from calib.sequence import MeasuredPatch, Runner
 from calib.specs import DEFAULT_SETTLE_S, FitSpec, RunSpecs, readable
@@ -96,7 +96,8 @@ def measure(
         )
     else:
         taken = _measure_plan(specs, devices, timing, start.plan, journal, start.done, progress)
-    return dataclasses.replace(taken, calibration=calibration)
+    with_latency = calibration and calibration.with_latency(timing.latency_readings)
+    return dataclasses.replace(taken, calibration=with_latency)
 
 
 @dataclass(frozen=True)
@@ -127,7 +128,7 @@ def _starting_point(specs: RunSpecs) -> _Start:
     done = {k: v for k, v in done.items() if not is_calibration_id(k)}
     plan = make_plan(plan_spec)
     if adaptive is None:
-        plan = _grown(plan, done)
+        plan = grown_plan(plan, done)
         check_journal_matches(plan, done, specs.journal.path)
     else:
         adaptive.check()  # before anything opens or is written
@@ -280,13 +281,13 @@ def _measure_plan(
             else:
                 measured = runner.run(plan.RGB, plan.sample_ids, skip=by_id, order=order)
             by_id.update({p.sample_id: p for p in measured})
-            grown = _grown(plan, by_id)
+            grown = grown_plan(plan, by_id)
             if len(grown) == len(plan):
                 break
             log.info(
                 "the channels do not add (%.1f %% at white or a secondary): measuring %d "
                 "more patches for the LUT model (give --patches N to keep the plan as it is)",
-                100 * (worst_mixing_error(*_readings_of(plan, by_id)) or 0.0),
+                100 * (worst_mixing_error(*plan_readings(plan, by_id)) or 0.0),
                 len(grown) - len(plan),
             )
             plan = grown
@@ -301,24 +302,6 @@ def _measure_plan(
         measuring_time_s=float(devices.clock.monotonic() - start_s),
         fit=specs.fit,
     )
-
-
-def _readings_of(
-    plan: Plan, by_id: dict[str, MeasuredPatch]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    ids = [i for i in plan.sample_ids if i in by_id]
-    RGB = np.array([by_id[i].RGB for i in ids]).reshape(-1, 3)
-    XYZ = np.array([by_id[i].reading.XYZ_cd_m2 for i in ids]).reshape(-1, 3)
-    return RGB, XYZ
-
-
-def _grown(plan: Plan, by_id: dict[str, MeasuredPatch]) -> Plan:
-    """The plan, grown for the LUT model once the readings show the channels do not add."""
-    from calib.model.checks import is_additive
-
-    if not plan.spec.grow_for_lut:
-        return plan
-    return grow_plan_for_lut(plan, is_additive(*_readings_of(plan, by_id)))
 
 
 def _measure_adaptive(

@@ -263,4 +263,5 @@ def measure_timing(spec: DeviceSpec, devices: Devices) -> Timing:
         settle_time_s=round(result.settle_time_s, 4),
         settle_model=SettleModel.from_dict(model.as_dict()),
         reading_time_s=result.reading_time_s,
+        latency_readings=result.readings,
     )

@@ -10,13 +10,19 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from calib.errors import CalibError
 
+if TYPE_CHECKING:
+    from calib.sequence import MeasuredPatch
+
 __all__ = [
+    "grown_plan",
+    "plan_readings",
     "PATCH_SET_METHODS",
     "Plan",
     "PlanSpec",
@@ -215,3 +221,22 @@ def grow_plan_for_lut(plan: Plan, additive: bool) -> Plan:
     more = make_patch_set("space-filling", spec.space_filling + extra, seed=spec.seed)
     RGB = np.vstack([plan.RGB, more[spec.space_filling :]])
     return Plan(spec, RGB, plan.roles + ("fit",) * extra)
+
+
+def plan_readings(
+    plan: Plan, by_id: dict[str, MeasuredPatch]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The plan's patches read so far (in plan order): RGB (K, 3), XYZ (K, 3) cd/m²."""
+    ids = [i for i in plan.sample_ids if i in by_id]
+    RGB = np.array([by_id[i].RGB for i in ids]).reshape(-1, 3)
+    XYZ = np.array([by_id[i].reading.XYZ_cd_m2 for i in ids]).reshape(-1, 3)
+    return RGB, XYZ
+
+
+def grown_plan(plan: Plan, by_id: dict[str, MeasuredPatch]) -> Plan:
+    """The plan, grown for the LUT model once the readings show the channels do not add."""
+    from calib.model.checks import is_additive
+
+    if not plan.spec.grow_for_lut:
+        return plan
+    return grow_plan_for_lut(plan, is_additive(*plan_readings(plan, by_id)))

@@ -45,6 +45,8 @@ class Timing:
     settle_time_s: float = 0.2
     settle_model: SettleModel | None = None
     reading_time_s: float | None = None
+    #: Readings the latency measurement took (0 when none was made in this run).
+    latency_readings: int = 0
 
 
 @dataclass(frozen=True)

@@ -84,8 +84,9 @@ def calibration_lines(calibration: CalibrationResult, profile_readings: int | No
     lines.append(f"  8-bit levels kept: R {kept[0]}, G {kept[1]}, B {kept[2]} of 256")
     total = readings["characterisation"] + readings["refinement"]
     profile = "" if profile_readings is None else f"; profile {profile_readings}"
+    latency = f"latency {readings['latency']}, " if readings.get("latency") else ""
     lines.append(
-        f"  readings: characterisation {readings['characterisation']}, refinement "
+        f"  readings: {latency}characterisation {readings['characterisation']}, refinement "
         f"{readings['refinement']} (calibration {total}){profile}"
     )
     return lines

@@ -14,6 +14,7 @@ step is deterministic) and measures only what the journal lacks.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -80,6 +81,10 @@ class CalibrationResult:
     levels_kept: tuple[int, int, int]
     applied: str
     patches: dict[str, MeasuredPatch] = field(default_factory=dict, repr=False)
+
+    def with_latency(self, readings: int) -> CalibrationResult:
+        """Return the result with the run's latency measurement counted in ``readings``."""
+        return dataclasses.replace(self, readings={"latency": readings, **self.readings})
 
     def to_json(self) -> dict[str, Any]:
         """Return the ``"calibration"`` object of ``calibrate --json``."""

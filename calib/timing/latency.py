@@ -79,6 +79,7 @@ class LatencyResult:
     rise_time_constant_s: float = 0.0
     fall_time_constant_s: float = 0.0
     margin_s: float = 0.02
+    readings: int = 0
 
     def as_dict(self) -> dict[str, object]:
         """Return a JSON-ready dict (the samples included)."""
@@ -249,6 +250,7 @@ def _result(
         rise_time_constant_s=rise_tau_s,
         fall_time_constant_s=fall_tau_s,
         margin_s=margin_s,
+        readings=session.readings,
     )
 
 

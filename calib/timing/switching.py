@@ -97,6 +97,8 @@ class SwitchSession:
         self.stable_readings = stable_readings
         self.max_wait_s = max_wait_s
         self.show_options = show_options
+        #: Readings taken so far.
+        self.readings = 0
         self._relative_squares: list[float] = []
 
     def show(self, level: float) -> float:
@@ -106,6 +108,7 @@ class SwitchSession:
     def read(self, origin_s: float) -> LatencySample:
         start = self.clock.monotonic()
         reading = self.meter.measure()
+        self.readings += 1
         end = self.clock.monotonic()
         Y = float(reading.XYZ_cd_m2[1])
         if not math.isfinite(Y):
