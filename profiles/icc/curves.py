@@ -236,6 +236,38 @@ class TabulatedCurve:
             raise ValueError(f"n_entries must be at least 2, got {n_entries}")
         return cls(curve.evaluate(np.linspace(0.0, 1.0, n_entries)))
 
+    @classmethod
+    def from_curve_increasing(
+        cls, curve: Curve, n_entries: int = 4096, min_entries: int = 1024
+    ) -> TabulatedCurve:
+        """Sample a curve into a table that rises wherever the curve rises.
+
+        Rounded to uInt16 independently, a linear-light curve near black rises by less
+        than a code per entry, so runs of equal entries make many code values one
+        colour (no inverse can give them back). Here each entry where the curve rises is
+        at least one code above the last; the table has the most entries, halving from
+        ``n_entries`` down to ``min_entries``, for which that keeps every entry within
+        one code of the curve and the interpolation between entries within half a code
+        of it; else it is :meth:`from_curve`'s. Flat stretches of the curve itself stay.
+        """
+        n = n_entries
+        while True:
+            x = np.linspace(0.0, 1.0, n)
+            y = np.clip(curve.evaluate(x), 0.0, 1.0) * 65535.0
+            rises = np.concatenate(([0], np.cumsum(np.diff(y) > 0)))
+            codes = np.maximum.accumulate(np.round(y) - rises) + rises
+            middle = 0.5 * (x[1:] + x[:-1])
+            between = 0.5 * (codes[1:] + codes[:-1]) - curve.evaluate(middle) * 65535.0
+            if (
+                codes[-1] <= 65535.0
+                and np.abs(codes - y).max() <= 1.0
+                and np.abs(between).max() <= 0.5 + 1.0
+            ):
+                return cls(codes / 65535.0)
+            if n // 2 < min_entries:
+                return cls.from_curve(curve, n_entries)
+            n //= 2
+
     @property
     def codes(self) -> NDArray[np.uint16]:
         """Get the table as the uInt16 codes stored in the profile, shape (n,)."""

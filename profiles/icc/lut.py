@@ -318,7 +318,8 @@ def _to_tables(curves: Sequence[Curve]) -> tuple[TabulatedCurve, ...]:
     sizes = {len(c.values) for c in tables}
     if len(tables) == len(curves) and len(sizes) == 1 and sizes.pop() <= LUT16_MAX_TABLE_ENTRIES:
         return tables
-    return tuple(TabulatedCurve.from_curve(c, LUT16_MAX_TABLE_ENTRIES) for c in curves)
+    size = max(len(TabulatedCurve.from_curve_increasing(c).values) for c in curves)
+    return tuple(TabulatedCurve.from_curve_increasing(c, size, size) for c in curves)
 
 
 def lut16_from_lut(lut: LutAToB | LutBToA) -> Lut16:

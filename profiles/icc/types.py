@@ -151,13 +151,15 @@ def write_curv(value: object) -> bytes:
     A :class:`TabulatedCurve` is written as it is. A :class:`ParametricCurve`
     (a ``para`` a v2 profile cannot hold) becomes a single-entry gamma when it
     is type 0 with an exponent a u8Fixed8Number holds exactly, and otherwise a
-    table of :data:`CURV_SAMPLES` entries sampled from it.
+    table of up to :data:`CURV_SAMPLES` entries sampled from it that rises wherever it
+    rises (:meth:`TabulatedCurve.from_curve_increasing`: every code value a colour of
+    its own, so that the profile's inverse gives codes near black back).
     """
     if isinstance(value, ParametricCurve):
         if value.function_type == 0 and _u8Fixed8_exact(value.gamma):
             value = TabulatedCurve.from_gamma(value.gamma)
         else:
-            value = TabulatedCurve.from_curve(value, CURV_SAMPLES)
+            value = TabulatedCurve.from_curve_increasing(value, CURV_SAMPLES)
     if not isinstance(value, TabulatedCurve):
         raise ProfileError(f"a curv value must be a curve, got {type(value).__name__}")
     if value.gamma is not None:
