@@ -188,6 +188,27 @@ def test_rgb_to_xyz_to_rgb_within_one_16_bit_code(profiles, kind):
     assert np.abs(np.array([r["RGB"] for r in back]) - RGB).max() <= CODE_16
 
 
+def _near_black_grid() -> np.ndarray:
+    """Every combination of 0, near-0 and higher 16-bit codes on the three channels."""
+    codes = np.array([0, 1, 2, 3, 5, 10, 17, 30, 64, 100, 300, 1000, 3277, 30000, 65535])
+    return codes[np.array(list(np.ndindex(len(codes), len(codes), len(codes))))] / 65535.0
+
+
+def test_matrix_profile_round_trips_within_one_code_down_to_black(profiles):
+    """The v2 curv tables rise wherever the curves do: every code near black comes back.
+
+    (Rounded entry by entry, a 4096-entry table of the GOG curve held one colour for up
+    to 48 codes near black, and the round trip came back up to 36 codes off.)
+    """
+    RGB = _near_black_grid()
+    forward = _rows(profiles["matrix"], "--rgb", RGB, "--scale", "1")
+    back = _rows(
+        profiles["matrix"], "--xyz", [r["relative"]["XYZ"] for r in forward], "--scale", "1"
+    )
+    assert all(r["in_gamut"] for r in back)
+    assert np.abs(np.array([r["RGB"] for r in back]) - RGB).max() <= CODE_16
+
+
 @pytest.mark.parametrize("kind", ["matrix", "lut-v2"])
 def test_near_black_the_colour_comes_back(profiles, kind):
     rng = np.random.default_rng(3)
