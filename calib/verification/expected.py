@@ -234,13 +234,19 @@ class ProfileColour:
         damping = np.full(len(RGB), 1e-3)
         active = np.arange(len(RGB))
         Lab = _Lab(self.RGB_to_PCS(RGB))
+        jacobians = np.zeros((len(RGB), 3, 3))
+        fresh = np.zeros(len(RGB), dtype=bool)  # the Jacobian is differenced here
         for _ in range(_INVERSE_ITERATIONS):
             if len(active) == 0:
                 break
             here, goal, Lab_here = RGB[active], target[active], Lab[active]
             error = Lab_here - goal
             cost = np.sum(error**2, axis=1)
-            jacobian = self._jacobian(here, Lab_here)
+            stale = active[~fresh[active]]
+            if len(stale):
+                jacobians[stale] = self._jacobian(RGB[stale], Lab[stale])
+                fresh[stale] = True
+            jacobian = jacobians[active]
             gradient = np.einsum("nki,nk->ni", jacobian, error)
             # channels on a face of the cube that the descent pushes outward are held
             free = ~(((here <= 0.0) & (gradient > 0.0)) | ((here >= 1.0) & (gradient < 0.0)))
@@ -255,7 +261,22 @@ class ProfileColour:
             better = trial_cost < cost
             RGB[active] = np.where(better[:, None], trial, here)
             Lab[active] = np.where(better[:, None], trial_Lab, Lab_here)
-            damping[active] = np.where(better, damping[active] * 0.3, damping[active] * 10.0)
+            # a step taken updates the Jacobian (Broyden); one refused with an updated
+            # Jacobian is tried again with a differenced one before the damping grows
+            moved, change = trial - here, trial_Lab - Lab_here
+            norm = np.maximum(np.sum(moved**2, axis=1), 1e-300)
+            update = change - np.einsum("nki,ni->nk", jacobians[active], moved)
+            broyden = better & (norm > 1e-24)
+            jacobians[active[broyden]] += (
+                update[broyden, :, None] * moved[broyden, None, :] / norm[broyden, None, None]
+            )
+            retry = ~better & ~fresh[active]
+            fresh[active[broyden]] = False
+            damping[active] = np.where(
+                better,
+                damping[active] * 0.3,
+                np.where(retry, damping[active], damping[active] * 10.0),
+            )
             # a small step only counts while the damping is low (a damped step is short)
             settled = (np.max(np.abs(trial - here), axis=1) < _SETTLED_STEP) & (
                 damping[active] <= _SETTLED_DAMPING
