@@ -66,6 +66,7 @@ CALIBRATION_FIELDS = (
     "luminance",
     "tone",
     "black_output",
+    "black_hue",
     "calibration_accuracy",
     "calibration_budget",
 )

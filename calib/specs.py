@@ -210,6 +210,7 @@ class CalibrationSpec:
     luminance: str = "native"
     tone: str = "gamma-advertised:2.2"
     black_output: float = 1.0
+    black_hue: float = 0.0
     calibration_accuracy: float = 0.5
     calibration_budget: int = 28
 
@@ -217,7 +218,9 @@ class CalibrationSpec:
         """Return the parsed target (a :class:`calib.errors.CalibError` for a bad one)."""
         from calib.calibration.targets import parse_target
 
-        return parse_target(self.white, self.luminance, self.tone, self.black_output)
+        return parse_target(
+            self.white, self.luminance, self.tone, self.black_output, self.black_hue
+        )
 
     @property
     def active(self) -> bool:

@@ -45,6 +45,7 @@ class ResolvedTarget:
     white_cd_m2: float
     black_XYZ_cd_m2: tuple[float, float, float]
     notes: tuple[str, ...] = ()
+    native_black: bool = True  # the black is the display's own (the curves send 0 for it)
 
     @property
     def black_cd_m2(self) -> float:
@@ -134,13 +135,48 @@ def resolve_target(
             f"aiming at {peak:.1f} cd/m²"
         )
         luminance = peak
+    native_black = True
+    if target.black_hue > 0.0:
+        black, note = _hued_black(model, black, xy, target.black_hue, luminance)
+        native_black = note is None
+        notes.append(note or "the black's hue cannot be moved: the display's own black is kept")
     if luminance <= black[1] * 1.5:
         raise CalibError(
             f"the target luminance {luminance:.3g} cd/m² is not above the display's black "
             f"({black[1]:.3g} cd/m²)"
         )
     return ResolvedTarget(
-        target, (float(xy[0]), float(xy[1])), float(luminance), _triple(black), tuple(notes)
+        target,
+        (float(xy[0]), float(xy[1])),
+        float(luminance),
+        _triple(black),
+        tuple(notes),
+        native_black,
+    )
+
+
+def _hued_black(
+    model: XYZPredictor,
+    black: NDArray[np.float64],
+    white_xy: NDArray[np.float64],
+    share: float,
+    white_cd_m2: float,
+) -> tuple[NDArray[np.float64], str | None]:
+    """The darkest black whose chromaticity is ``share`` of the way from the display's
+    black's to ``white_xy`` that the model reaches (searched up to 2 % of the white), and a
+    note saying so; the display's black and None where none is reached."""
+    from calib.colorimetry import xy_from_XYZ
+
+    native_xy = xy_from_XYZ(black)
+    xy = native_xy + share * (np.asarray(white_xy, dtype=np.float64) - native_xy)
+    Y = black[1] * np.geomspace(1.0, max(0.02 * white_cd_m2 / black[1], 1.01), 97)[1:]
+    met = _reachable(model, Y[:, None] * white_direction(xy))
+    if not met.any():
+        return black, None
+    found = white_direction(xy) * float(Y[int(np.argmax(met))])
+    return found, (
+        f"the black's hue moved {share:g} of the way to the white's: the black is "
+        f"{found[1]:.3g} cd/m² (the display's own {black[1]:.3g})"
     )
 
 
@@ -196,16 +232,20 @@ def grey_targets(
     return Y[:, None] * w + (1.0 - a)[:, None] * offset
 
 
-def curves_for(model: XYZPredictor, XYZ_cd_m2: ArrayLike) -> NDArray[np.float64]:
+def curves_for(
+    model: XYZPredictor, XYZ_cd_m2: ArrayLike, *, native_black: bool = True
+) -> NDArray[np.float64]:
     """Return curves (N, 3): the code values showing each target XYZ, made non-decreasing.
 
-    The first entry (black) is 0: nothing darker exists.
+    With ``native_black`` the first entry (black) is 0: nothing darker exists.
     """
     XYZ = np.asarray(XYZ_cd_m2, dtype=np.float64)
-    RGB, _ = invert_model(
-        model, XYZ, start_RGB=np.repeat(np.linspace(0, 1, len(XYZ))[:, None], 3, 1)
-    )
-    RGB[0] = 0.0
+    start = np.linspace(0, 1, len(XYZ))
+    if not native_black:  # from above the toe: a model can be flat at 0
+        start = np.maximum(start, 0.05)
+    RGB, _ = invert_model(model, XYZ, start_RGB=np.repeat(start[:, None], 3, 1))
+    if native_black:
+        RGB[0] = 0.0
     return np.maximum.accumulate(np.clip(RGB, 0.0, 1.0), axis=0)
 
 

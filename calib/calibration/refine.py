@@ -148,14 +148,15 @@ def refine(
     current = grey_corrected(model, sent_all, read_all)
     targets = grey_targets(current, resolved, v_all, native_Y_cd_m2)
     white = targets[-1]
-    curves = curves_for(current, targets)
+    curves = curves_for(current, targets, native_black=resolved.native_black)
     model_curves = curves
 
     def target_at(v: NDArray[np.float64]) -> NDArray[np.float64]:
         return sample_curves(targets, v)
 
     passes: list[GreyPass] = []
-    todo = np.array(levels, dtype=np.float64)
+    # a black moved off the display's own is sent through the curves: it is measured too
+    todo = np.array(levels if resolved.native_black else (0.0, *levels), dtype=np.float64)
     readings = 0
     while readings + len(todo) <= budget:
         XYZ = np.asarray(measure(todo, curves, len(passes) + 1), dtype=np.float64).reshape(-1, 3)
@@ -173,7 +174,7 @@ def refine(
                 notes=(*_without_dimmed(resolved.notes), _dimmed_note(resolved, scale)),
             )
         targets = grey_targets(current, resolved, v_all, native_Y_cd_m2)
-        corrected = curves_for(current, targets)
+        corrected = curves_for(current, targets, native_black=resolved.native_black)
         moved = _delta_E(
             current.XYZ_cd_m2(sample_curves(corrected, todo)),
             current.XYZ_cd_m2(sample_curves(curves, todo)),

@@ -5,7 +5,8 @@ is then measured through: the same code values through the same curves are the s
 patch. So a calibrating run's plan has its grey ramp at the refinement's levels
 (:func:`plan_for_calibration`), and :func:`reused_readings` hands the plan the last
 pass's readings of those greys and of its first white, and the characterisation's black
-(the curves send black as it is). They are written to the journal under the plan's
+(the curves send black as it is; a black whose hue the calibration moved is the last
+pass's reading of it). They are written to the journal under the plan's
 sample ids too, so a resumed run and the ``.ti3`` see them as any other reading. The
 plan's second black and its closing white are still measured: they show drift.
 """
@@ -44,9 +45,8 @@ def plan_for_calibration(spec: PlanSpec) -> PlanSpec:
 
 def _calibration_patch(result: CalibrationResult, code: int) -> MeasuredPatch | None:
     """The reading of 8-bit grey ``code`` through the final curves, if there is one."""
-    curves = result.curves
-    if code == 0:
-        return result.patches.get(_BLACK_ID) if np.all(curves[0] == 0.0) else None
+    if code == 0 and np.all(result.curves[0] == 0.0):
+        return result.patches.get(_BLACK_ID)
     if not result.refinement.passes:
         return None
     last = result.refinement.passes[-1].index

@@ -72,6 +72,7 @@ class Target:
     luminance_cd_m2: float | None
     tone: ToneTarget
     black_output: float
+    black_hue: float = 0.0  # share of the way from the native black's hue to the white's
 
     @property
     def calibrates(self) -> bool:
@@ -88,7 +89,10 @@ class Target:
             if self.tone.kind in ("bt1886", "native")
             else f", black output {self.black_output:g}"
         )
-        return f"white {self.white.label}, luminance {luminance}, tone {self.tone.label}{black}"
+        hue = f", black hue {self.black_hue:g}" if self.black_hue > 0.0 else ""
+        return (
+            f"white {self.white.label}, luminance {luminance}, tone {self.tone.label}{black}{hue}"
+        )
 
 
 def parse_white(text: str) -> WhiteTarget:
@@ -200,14 +204,20 @@ def parse_tone(text: str) -> ToneTarget:
     )
 
 
-def parse_target(white: str, luminance: str, tone: str, black_output: float) -> Target:
-    """Parse and check the four target options together (before anything is measured)."""
+def parse_target(
+    white: str, luminance: str, tone: str, black_output: float, black_hue: float = 0.0
+) -> Target:
+    """Parse and check the target options together (before anything is measured)."""
     if not (math.isfinite(black_output) and 0.0 <= black_output <= 1.0):
         raise CalibError(f"--black-output {black_output:g}: must be 0..1")
+    if not (math.isfinite(black_hue) and 0.0 <= black_hue <= 1.0):
+        raise CalibError(f"--black-hue {black_hue:g}: must be 0..1")
     parsed = parse_tone(tone)
     if parsed.kind == "bt1886":
         black_output = 0.0  # ITU-R BT.1886 puts all of the black offset on the input
-    return Target(parse_white(white), parse_luminance(luminance), parsed, float(black_output))
+    return Target(
+        parse_white(white), parse_luminance(luminance), parsed, float(black_output), black_hue
+    )
 
 
 def _shape(kind: str, value: float | None, v: NDArray[np.float64]) -> NDArray[np.float64]:

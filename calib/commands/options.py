@@ -393,6 +393,15 @@ def calibration_options(function: F) -> F:
                 help="Share of the black offset taken on the output side, 0..1 (dispcal -f).",
             ),
             click.option(
+                "--black-hue",
+                type=float,
+                default=0.0,
+                show_default=True,
+                metavar="K",
+                help="Move the black's hue K of the way to the white's, 0..1, raising the black "
+                "as far as that needs (dispcal -k; 0 keeps the native black).",
+            ),
+            click.option(
                 "--calibration-accuracy",
                 type=float,
                 default=0.5,

@@ -196,6 +196,23 @@ def test_the_plan_takes_the_last_pass_greys_as_its_own(tmp_path: Path) -> None:
     assert counts.measured == counts.fit + counts.verify - len(greys) - 2
 
 
+def test_the_black_hue_moves_toward_the_white_raising_the_black(tmp_path: Path) -> None:
+    with pytest.raises(CalibError, match=re.escape("--black-hue 1.5: must be 0..1")):
+        parse_target("D65", "native", "bt1886", 0.0, 1.5)
+    display, report = _calibrated(tmp_path, "ips", tone="bt1886", black_hue=1.0)
+    calibration = report.calibration
+    assert any("black's hue moved 1 of the way" in n for n in calibration.resolved.notes)
+    assert np.all(calibration.curves[0] > 0.0) or calibration.curves[0, 2] == 0.0
+    _, XYZ = _truth(display, calibration.curves)
+    native = display.XYZ_cd_m2(np.zeros(3))
+    assert XYZ[0, 1] > 1.5 * native[1]  # the black raised, as dispcal -k1 does
+    black_xy = colour.XYZ_to_xy(XYZ[0])
+    assert np.hypot(*(black_xy - np.array([0.3127, 0.3290]))) < 0.005  # on the white's hue
+    assert np.hypot(*(colour.XYZ_to_xy(native) - np.array([0.3127, 0.3290]))) > 0.05
+    # the tone curve starts from the black aimed at
+    assert calibration.resolved.black_cd_m2 == pytest.approx(XYZ[0, 1], rel=0.05)
+
+
 def test_an_unreachable_target_is_clipped_and_said(tmp_path: Path) -> None:
     display, report = _calibrated(tmp_path, "ips", white="0.25,0.60", luminance="5000")
     notes = report.calibration.resolved.notes
