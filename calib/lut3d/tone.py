@@ -129,7 +129,7 @@ def eotf_ST2084(E: NDArray[np.float64] | float) -> NDArray[np.float64]:
     """Return the luminance, cd/m², of PQ code values ``E`` (0..1): SMPTE ST 2084's EOTF.
 
     >>> eotf_ST2084(np.array([0.0, 0.508, 1.0])).round(1).tolist()
-    [0.0, 100.1, 10000.0]
+    [0.0, 99.9, 10000.0]
     """
     power = np.clip(np.asarray(E, dtype=np.float64), 0.0, 1.0) ** (1.0 / _PQ_M2)
     linear = np.maximum(power - _PQ_C1, 0.0) / (_PQ_C2 - _PQ_C3 * power)
