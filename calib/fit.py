@@ -88,7 +88,12 @@ def fit_readings(
     white = reference_white(RGB, XYZ_cd_m2) if white_XYZ_cd_m2 is None else white_XYZ_cd_m2
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FitWarning)
-        fitted = fit_display_model(RGB, XYZ_cd_m2, method=method, white_XYZ_cd_m2=white)
+        if choice is not None and method in choice.fits:  # fitted to every patch already
+            fitted = choice.fits[method]
+            for record in choice.fit_warnings.get(method, ()):
+                warnings.warn(record.message, record.category, stacklevel=2)
+        else:
+            fitted = fit_display_model(RGB, XYZ_cd_m2, method=method, white_XYZ_cd_m2=white)
     profile = None
     scored: Any = fitted
     if description is not None:
@@ -105,7 +110,13 @@ def fit_readings(
         heldout = dict(choice.candidates[method]) | {"method": f"{CV_FOLDS}-fold cross-validation"}
     else:
         folds = cross_validate(
-            RGB, XYZ_cd_m2, method=method, folds=CV_FOLDS, seed=seed, white_XYZ_cd_m2=white
+            RGB,
+            XYZ_cd_m2,
+            method=method,
+            folds=CV_FOLDS,
+            seed=seed,
+            white_XYZ_cd_m2=white,
+            full_fit=fitted,
         )
         heldout = delta_E_statistics(folds) | {"method": f"{CV_FOLDS}-fold cross-validation"}
     report = display_report(

@@ -7,16 +7,16 @@ Every figure here is computed on patches the model was not fitted to, except
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_relative, delta_E2000, delta_E_statistics
-from calib.errors import CalibError
+from calib.errors import CalibError, FitWarning
 from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
-from calib.model.base import XYZPredictor
+from calib.model.base import DisplayModel, XYZPredictor
 from calib.model.checks import is_additive, worst_mixing_error
 from calib.model.readings import reference_white
 
@@ -103,10 +103,42 @@ def cross_validate(
     folds: int = 5,
     seed: int = 0,
     white_XYZ_cd_m2: ArrayLike | None = None,
+    full_fit: DisplayModel | None = None,
 ) -> NDArray[np.float64]:
     """Return the held-out ΔE2000 of every non-anchor patch by k-fold cross-validation.
 
-    ``white_XYZ_cd_m2`` is the reference white (the measured white by default).
+    ``white_XYZ_cd_m2`` is the reference white (the measured white by default). Each
+    fold's fit starts from the parameters of ``method``'s fit to every patch
+    (``full_fit``, fitted here when not given), which its optimum is close to.
+    """
+    return _cross_validated(
+        RGB, XYZ_cd_m2, method, folds, seed, white_XYZ_cd_m2, full_fit=full_fit
+    ).heldout
+
+
+@dataclass(frozen=True)
+class _CrossValidation:
+    """One candidate's held-out ΔE2000, its fit to every patch and that fit's warnings."""
+
+    heldout: NDArray[np.float64]
+    full_fit: DisplayModel | None
+    full_fit_warnings: tuple[warnings.WarningMessage, ...] = ()
+
+
+def _cross_validated(
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    method: str,
+    folds: int,
+    seed: int,
+    white_XYZ_cd_m2: ArrayLike | None,
+    *,
+    full_fit: DisplayModel | None = None,
+) -> _CrossValidation:
+    """Fit ``method`` to every patch (unless given), then each fold from its parameters.
+
+    A fit to every patch that fails leaves the folds to start from the readings (and
+    to fail with their own message, as they did before they were warm-started).
     """
     RGB = np.asarray(RGB, dtype=float)
     XYZ_cd_m2 = np.asarray(XYZ_cd_m2, dtype=float)
@@ -118,6 +150,16 @@ def cross_validate(
             f"too few patches for {folds}-fold cross-validation: {len(scored)} besides "
             "white, black and the primaries"
         )
+    caught: list[warnings.WarningMessage] = []
+    if full_fit is None:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", FitWarning)
+            try:
+                full_fit = fit_display_model(RGB, XYZ_cd_m2, method=method, white_XYZ_cd_m2=white)
+            except CalibError:
+                full_fit = None
+    initial = None if full_fit is None else getattr(full_fit, "fit_parameters", None)
+    start = {} if initial is None else {"initial_parameters": initial}
     order = np.random.default_rng(seed).permutation(scored)
     delta_E = np.full(len(RGB), np.nan)
     for fold in range(folds):
@@ -127,10 +169,10 @@ def cross_validate(
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             model = fit_display_model(
-                RGB[train], XYZ_cd_m2[train], method=method, white_XYZ_cd_m2=white
+                RGB[train], XYZ_cd_m2[train], method=method, white_XYZ_cd_m2=white, **start
             )
         delta_E[held] = model_delta_E(model, RGB[held], XYZ_cd_m2[held], white)
-    return delta_E[scored]
+    return _CrossValidation(delta_E[scored], full_fit, tuple(caught))
 
 
 class ProfileAsModel:
@@ -177,10 +219,19 @@ class ModelChoice:
     reason: str
     #: Each candidate's held-out ΔE2000 per non-anchor patch (in patch order).
     heldout: dict[str, NDArray[np.float64]] | None = None
+    #: Each candidate's fit to every patch (the folds started from it), for the caller
+    #: to use rather than fit the chosen one again, and the FitWarnings that fit gave.
+    fits: dict[str, DisplayModel] = field(default_factory=dict, repr=False)
+    fit_warnings: dict[str, tuple[warnings.WarningMessage, ...]] = field(
+        default_factory=dict, repr=False
+    )
 
 
 def _one_curve_is_enough(
-    RGB: NDArray[np.float64], XYZ_cd_m2: NDArray[np.float64], white: ArrayLike | None
+    RGB: NDArray[np.float64],
+    XYZ_cd_m2: NDArray[np.float64],
+    white: ArrayLike | None,
+    fits: dict[str, DisplayModel] | None = None,
 ) -> tuple[bool, str]:
     """Whether one shared curve fits as well as three, by BIC on the self-fit; and why.
 
@@ -188,14 +239,17 @@ def _one_curve_is_enough(
     curve is within a few percent of the per-channel one's where the channels share a
     curve, and 2-13 times it where they do not (targen charts of 16 and 20 patches of
     four simulated displays), so the Bayesian information criterion (the residual
-    count n, the four parameters the shared curve saves) separates them.
+    count n, the four parameters the shared curve saves) separates them. ``fits`` holds
+    fits to these readings already made (by name).
     """
     n = 3 * len(RGB)
     rms = {}
     for name in ("matrix-gog-shared", "matrix-gog"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            model = fit_display_model(RGB, XYZ_cd_m2, method=name, white_XYZ_cd_m2=white)
+        model = (fits or {}).get(name)
+        if model is None:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                model = fit_display_model(RGB, XYZ_cd_m2, method=name, white_XYZ_cd_m2=white)
         errors = fit_delta_E(model, RGB, XYZ_cd_m2, white)
         rms[name] = max(float(np.sqrt(np.mean(errors**2))), 1e-9)
     gain = n * 2.0 * np.log(rms["matrix-gog-shared"] / rms["matrix-gog"])
@@ -268,19 +322,19 @@ def select_model(
     stats = {}
     heldout = {}
     unavailable = {}
+    fits: dict[str, DisplayModel] = {}
+    fit_warnings: dict[str, tuple[warnings.WarningMessage, ...]] = {}
     for name in names:
         try:
-            heldout[name] = cross_validate(
-                RGB,
-                XYZ_cd_m2,
-                method=name,
-                folds=folds,
-                seed=seed,
-                white_XYZ_cd_m2=white_XYZ_cd_m2,
-            )
-            stats[name] = delta_E_statistics(heldout[name])
+            validated = _cross_validated(RGB, XYZ_cd_m2, name, folds, seed, white_XYZ_cd_m2)
         except CalibError as exc:  # e.g. too few patches for this model
             unavailable[name] = str(exc)
+            continue
+        heldout[name] = validated.heldout
+        stats[name] = delta_E_statistics(heldout[name])
+        if validated.full_fit is not None:
+            fits[name] = validated.full_fit
+            fit_warnings[name] = validated.full_fit_warnings
     if not stats:
         raise CalibError("no model can be fitted: " + "; ".join(unavailable.values()))
     names = tuple(n for n in names if n in stats)
@@ -295,15 +349,15 @@ def select_model(
             else f"as the mixes differ from the sum of their parts by up to {100 * error:.0f} %"
         )
         if additive and {"matrix-gog", "matrix-gog-shared"} <= set(names):
-            shared_wins, why = _one_curve_is_enough(RGB, XYZ_cd_m2, white_XYZ_cd_m2)
+            shared_wins, why = _one_curve_is_enough(RGB, XYZ_cd_m2, white_XYZ_cd_m2, fits)
             fallback = "matrix-gog-shared" if shared_wins else "matrix-gog"
         if fallback in names:
             reason = (
                 f"only {scored} patches to cross-validate (fewer than {MIN_SCORED_PATCHES}): "
                 f"their errors cannot rank the models, so auto takes {fallback}, {why}"
             )
-            return ModelChoice(fallback, stats, reason, heldout)
+            return ModelChoice(fallback, stats, reason, heldout, fits, fit_warnings)
     chosen, reason = simplest_not_worse({n: heldout[n] for n in names}, folds=folds)
     if unavailable:
         reason += "; not tried: " + "; ".join(f"{n} ({why})" for n, why in unavailable.items())
-    return ModelChoice(chosen, stats, reason, heldout)
+    return ModelChoice(chosen, stats, reason, heldout, fits, fit_warnings)

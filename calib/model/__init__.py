@@ -90,8 +90,10 @@ def fit_display_model(
     """Fit the display model ``method`` to readings: code values RGB (N, 3) in [0, 1], XYZ cd/m².
 
     ``method`` is a key of :data:`DISPLAY_MODEL_METHODS`; ``kwargs`` are its options, e.g.
-    ``white_XYZ_cd_m2`` (the reference white, cd/m²; the measured white by default). An
-    option the method does not take is a TypeError.
+    ``white_XYZ_cd_m2`` (the reference white, cd/m²; the measured white by default) or
+    ``initial_parameters`` (an earlier fit's ``fit_parameters`` to start from, e.g. the
+    fit to every patch for a cross-validation fold). An option the method does not take
+    is a TypeError.
 
     Raises
     ------

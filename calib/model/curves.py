@@ -24,7 +24,9 @@ __all__ = [
     "PowerCurve",
     "ShaperCurve",
     "ToneCurve",
+    "linear_toe_derivatives",
     "linear_toe_drive",
+    "shaper_derivatives",
     "shaper_knots",
 ]
 
@@ -112,6 +114,44 @@ def linear_toe_drive(
     return np.where(x >= d, base, slope * x)
 
 
+def linear_toe_derivatives(
+    x: NDArray[np.float64], gain: ArrayLike, gamma: ArrayLike, toe: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return :func:`linear_toe_drive` and its derivatives by (gain, gamma, toe): (..., 3).
+
+    Per branch (the power segment above the toe, the line below it); the curve is
+    continuous at the toe, so these are its derivatives wherever x ≠ d.
+    """
+    a = np.asarray(gain, dtype=float)
+    g = np.asarray(gamma, dtype=float)
+    d = np.asarray(toe, dtype=float)
+    base = np.maximum(a * x + 1.0 - a, 0.0)
+    lit = base > 0.0
+    safe = np.where(lit, base, 1.0)
+    power = np.where(lit, safe**g, 0.0)
+    d_power_d_gain = np.where(lit, g * safe ** (g - 1.0) * (x - 1.0), 0.0)
+    d_power_d_gamma = np.where(lit, power * np.log(safe), 0.0)
+    toe_base = np.maximum(a * d + 1.0 - a, 0.0)
+    toe_lit = toe_base > 0.0
+    toe_safe = np.where(toe_lit, toe_base, 1.0)
+    toe_power = np.where(toe_lit, toe_safe**g, 0.0)
+    slope = toe_power / d
+    d_slope_d_gain = np.where(toe_lit, g * toe_safe ** (g - 1.0) * (d - 1.0), 0.0) / d
+    d_slope_d_gamma = np.where(toe_lit, toe_power * np.log(toe_safe), 0.0) / d
+    d_slope_d_toe = np.where(toe_lit, g * toe_safe ** (g - 1.0) * a, 0.0) / d - toe_power / d**2
+    above = x >= d
+    value = np.where(above, power, slope * x)
+    derivatives = np.stack(
+        [
+            np.where(above, d_power_d_gain, d_slope_d_gain * x),
+            np.where(above, d_power_d_gamma, d_slope_d_gamma * x),
+            np.where(above, 0.0, d_slope_d_toe * x),
+        ],
+        axis=-1,
+    )
+    return value, derivatives
+
+
 @dataclass(frozen=True)
 class LinearToeCurve:
     """A power segment with a linear toe (IEC 61966-2-1 shape), plus a black share c.
@@ -159,6 +199,34 @@ class LinearToeCurve:
 def shaper_knots(count: int = 12, power: float = 1.7) -> tuple[float, ...]:
     """Return knot positions x_1 … x_K = 1, denser toward black."""
     return tuple(float((k / count) ** power) for k in range(1, count + 1))
+
+
+def shaper_derivatives(
+    knots: NDArray[np.float64], slopes: NDArray[np.float64], x: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return :meth:`ShaperCurve._g` at x in [0, 1] (N,) and its derivatives by the slopes (N, K).
+
+    log g(x) = log u[j] + s_k·(log x − log x_j) on segment k (anchor j), with
+    log u[j] = −Σ_{m>j} s_m·(log x_m − log x_{m−1}), so each derivative of log g is
+    −(log x_m − log x_{m−1}) for the segments above the anchor plus
+    (log x − log x_j) for the segment itself; g's are g times those.
+    """
+    log_knots = np.log(knots)
+    seg_len = np.diff(log_knots)
+    log_u = np.concatenate([-np.cumsum((slopes[1:] * seg_len)[::-1])[::-1], [0.0]])
+    lit = x > 0.0
+    log_x = np.log(np.where(lit, x, 1.0))
+    seg = np.clip(np.searchsorted(knots, x, side="left"), 0, len(knots) - 1)
+    anchor = np.where(seg == 0, 0, seg - 1)
+    offset = log_x - log_knots[anchor]
+    log_g = log_u[anchor] + slopes[seg] * offset
+    value = np.where(lit, np.exp(np.minimum(log_g, 0.0)), 0.0)
+    k = np.arange(len(knots))
+    below = np.concatenate([[0.0], -seg_len])  # d log u[j] / d s_m for m > j
+    d_log_g = np.where(k[None, :] > anchor[:, None], below[None, :], 0.0)
+    d_log_g[np.arange(len(x)), seg] += offset
+    active = lit & (log_g < 0.0)
+    return value, np.where(active[:, None], value[:, None] * d_log_g, 0.0)
 
 
 @dataclass(frozen=True)

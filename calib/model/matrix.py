@@ -75,6 +75,10 @@ class MatrixDisplayModel(PredictedWhiteBlack):
     curves: tuple[ToneCurve, ...]
     parameter_count: int = 0
     notes: tuple[str, ...] = field(default_factory=tuple)
+    #: The fit's parameter vector (M and the interaction coefficients relative to the
+    #: white's luminance), to start another fit of the same model from (a
+    #: cross-validation fold from the fit to every patch); None when not fitted.
+    fit_parameters: NDArray[np.float64] | None = field(default=None, repr=False, compare=False)
 
     def drive(self, RGB: ArrayLike) -> NDArray[np.float64]:
         """Return per-channel linear drive T(RGB), (..., 3), in [0, 1]."""
@@ -207,11 +211,13 @@ def _solve(
     x0: Vector,
     lower: Vector,
     upper: Vector,
+    jacobian: Callable[[Vector], Vector] | None = None,
 ) -> tuple[Vector, list[str]]:
     """Minimise ``residuals`` within the bounds; return the parameters and the fit's notes.
 
-    Bounded by :data:`MAX_FIT_EVALUATIONS` (a FitWarning and a note when it is reached)
-    and :data:`MAX_FIT_SECONDS` (a CalibError).
+    ``jacobian`` is the residuals' derivative (rows, parameters); None: finite
+    differences. Bounded by :data:`MAX_FIT_EVALUATIONS` (a FitWarning and a note when
+    it is reached) and :data:`MAX_FIT_SECONDS` (a CalibError).
     """
     from scipy.optimize import least_squares
 
@@ -222,10 +228,17 @@ def _solve(
             raise _OutOfTime
         return residuals(x)
 
+    def timed_jacobian(x: Vector) -> Vector:
+        if time.monotonic() > deadline:
+            raise _OutOfTime
+        assert jacobian is not None
+        return jacobian(x)
+
     try:
         result = least_squares(
             timed,
             x0,
+            jac="2-point" if jacobian is None else timed_jacobian,
             bounds=(lower, upper),
             method="trf",
             x_scale="jac",
@@ -254,19 +267,124 @@ def _solve(
     return result.x, notes
 
 
-def _fit(
+#: The CIELAB rows' weights on f(X/Xn), f(Y/Yn), f(Z/Zn): L*, a*, b*.
+_LAB_ROWS = np.array([[0.0, 116.0, 0.0], [500.0, -500.0, 0.0], [0.0, 200.0, -200.0]])
+_EPSILON = (6.0 / 29.0) ** 3
+_KAPPA_SLOPE = 1.0 / (3.0 * (6.0 / 29.0) ** 2)
+
+
+def _Lab_derivative(XYZ: Vector, white: Vector) -> Vector:
+    """Return dLab/dXYZ of :func:`~calib.colorimetry.XYZ_to_Lab_fast` per row: (N, 3, 3)."""
+    t = XYZ / white
+    with np.errstate(divide="ignore"):
+        slope = np.where(t > _EPSILON, 1.0 / (3.0 * np.cbrt(t) ** 2), _KAPPA_SLOPE)
+    return _LAB_ROWS[None, :, :] * (slope / white)[:, None, :]
+
+
+def _interaction_derivative(shape: Vector) -> Vector:
+    """Return d :func:`interaction_terms` / d shape per row: (N, 4, 3)."""
+    count = len(shape)
+    out = np.zeros((count, INTERACTION_TERM_COUNT, 3))
+    out[np.arange(count), 0, np.argmin(shape, axis=1)] = 1.0
+    for term, (i, j) in enumerate(((0, 1), (1, 2), (2, 0)), start=1):
+        out[:, term, i] = shape[:, j]
+        out[:, term, j] = shape[:, i]
+    return out
+
+
+@dataclass(frozen=True)
+class _Objective:
+    """The fit's residuals and their Jacobian, with the parameters' layout.
+
+    Parameters are M (9, white Y = 1), the black shares c (3), the curve parameters,
+    then with K interaction terms their 3·K coefficients; residuals are the CIELAB
+    differences (N·3), then the family's penalty, then the interaction prior.
+    """
+
+    family: Family
+    RGB: Vector
+    white_n: Vector
+    Lab_measured: Vector
+    K: int
+
+    @property
+    def end(self) -> int:
+        return 12 + self.family.size
+
+    def unpack(self, x: Vector) -> tuple[Vector, Vector, Vector, Vector]:
+        end = self.end
+        return x[:9].reshape(3, 3), x[9:12], x[12:end], x[end:].reshape(3, self.K)
+
+    @property
+    def penalty_weight(self) -> float:
+        return np.sqrt(len(self.RGB)) if self.family.penalty_grows_with_data else 1.0
+
+    def residuals(self, x: Vector) -> Vector:
+        family, K = self.family, self.K
+        M, c, p, N = self.unpack(x)
+        if K:
+            shape = family.drive(self.RGB, np.zeros(3), p)
+            XYZ_model = (c + (1.0 - c) * shape) @ M.T + interaction_terms(shape) @ N.T
+        else:
+            XYZ_model = family.drive(self.RGB, c, p) @ M.T
+        r = (XYZ_to_Lab_fast(XYZ_model, self.white_n) - self.Lab_measured).ravel()
+        if family.penalty is not None:
+            r = np.concatenate([r, family.penalty(p) * self.penalty_weight])
+        if K:
+            r = np.concatenate([r, INTERACTION_PRIOR * x[self.end :]])
+        return r
+
+    @property
+    def has_jacobian(self) -> bool:
+        family = self.family
+        return family.derivatives is not None and (
+            family.penalty is None or family.penalty_derivative is not None
+        )
+
+    def jacobian(self, x: Vector) -> Vector:
+        """Return d residuals / d x: (rows, parameters), the chain rule through CIELAB."""
+        family, K, end = self.family, self.K, self.end
+        assert family.derivatives is not None
+        M, c, p, N = self.unpack(x)
+        shape, d_shape = family.derivatives(self.RGB, p)
+        drive = c + (1.0 - c) * shape
+        XYZ_model = drive @ M.T
+        count = len(self.RGB)
+        d_XYZ = np.zeros((count, 3, len(x)))
+        for i in range(3):
+            d_XYZ[:, i, 3 * i : 3 * i + 3] = drive
+        d_XYZ[:, :, 9:12] = M[None, :, :] * (1.0 - shape)[:, None, :]
+        d_XYZ[:, :, 12:end] = (M * (1.0 - c)) @ d_shape
+        if K:
+            terms = interaction_terms(shape)
+            XYZ_model = XYZ_model + terms @ N.T
+            d_terms = _interaction_derivative(shape)
+            d_XYZ[:, :, 12:end] += (N @ d_terms) @ d_shape
+            for i in range(3):
+                d_XYZ[:, i, end + i * K : end + (i + 1) * K] = terms
+        d_Lab = _Lab_derivative(XYZ_model, self.white_n) @ d_XYZ
+        rows = [d_Lab.reshape(3 * count, len(x))]
+        if family.penalty is not None:
+            assert family.penalty_derivative is not None
+            d_penalty = family.penalty_derivative(p) * self.penalty_weight
+            block = np.zeros((len(d_penalty), len(x)))
+            block[:, 12:end] = d_penalty
+            rows.append(block)
+        if K:
+            block = np.zeros((3 * K, len(x)))
+            block[:, end:] = INTERACTION_PRIOR * np.eye(3 * K)
+            rows.append(block)
+        return np.vstack(rows)
+
+
+def _objective(
     family: Family,
     RGB: ArrayLike,
     XYZ_cd_m2: ArrayLike,
     white_XYZ_cd_m2: ArrayLike | None,
-    *,
-    interactions: bool = False,
-) -> tuple[MatrixDisplayModel, NDArray[np.float64]]:
-    """Fit ``family``; with ``interactions`` also a 3×4 matrix on :func:`interaction_terms`.
-
-    Returns the model and the interaction matrix (normalised XYZ, white Y = 1,
-    per term; zeros without ``interactions``).
-    """
+    K: int,
+) -> tuple[_Objective, Vector, float]:
+    """Return the objective of a fit, the readings relative to the white (Y = 1), Y_w."""
     RGB, XYZ = _check_inputs(RGB, XYZ_cd_m2)
     white = reference_white(RGB, XYZ) if white_XYZ_cd_m2 is None else np.asarray(white_XYZ_cd_m2)
     Y_w = float(white[1])
@@ -275,47 +393,60 @@ def _fit(
     XYZ_n = XYZ / Y_w
     white_n = white / Y_w
     Lab_measured = XYZ_to_Lab_relative(XYZ_n, white_n)
+    return _Objective(family, RGB, white_n, Lab_measured, K), XYZ_n, Y_w
+
+
+def _fit(
+    family: Family,
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    white_XYZ_cd_m2: ArrayLike | None,
+    *,
+    interactions: bool = False,
+    initial_parameters: ArrayLike | None = None,
+) -> tuple[MatrixDisplayModel, NDArray[np.float64]]:
+    """Fit ``family``; with ``interactions`` also a 3×4 matrix on :func:`interaction_terms`.
+
+    ``initial_parameters`` (an earlier fit's :attr:`MatrixDisplayModel.fit_parameters`,
+    e.g. to every patch when this is a cross-validation fold) start the fit where they
+    fit the layout and give finite residuals; otherwise it starts from the readings.
+    Returns the model and the interaction matrix (normalised XYZ, white Y = 1,
+    per term; zeros without ``interactions``).
+    """
     K = INTERACTION_TERM_COUNT if interactions else 0
-    x0, lower, upper = _start(family, RGB, XYZ_n, K)
-    end = 12 + family.size
-
-    def unpack(x: Vector) -> tuple[Vector, Vector, Vector, Vector]:
-        return x[:9].reshape(3, 3), x[9:12], x[12:end], x[end:].reshape(3, K)
-
-    def residuals(x: Vector) -> Vector:
-        M, c, p, N = unpack(x)
-        if K:
-            shape = family.drive(RGB, np.zeros(3), p)
-            XYZ_model = (c + (1.0 - c) * shape) @ M.T + interaction_terms(shape) @ N.T
-        else:
-            XYZ_model = family.drive(RGB, c, p) @ M.T
-        r = (XYZ_to_Lab_fast(XYZ_model, white_n) - Lab_measured).ravel()
-        if family.penalty is not None:
-            weight = np.sqrt(len(RGB)) if family.penalty_grows_with_data else 1.0
-            r = np.concatenate([r, family.penalty(p) * weight])
-        if K:
-            r = np.concatenate([r, INTERACTION_PRIOR * x[end:]])
-        return r
-
-    if not np.all(np.isfinite(residuals(x0))):
+    objective, XYZ_n, Y_w = _objective(family, RGB, XYZ_cd_m2, white_XYZ_cd_m2, K)
+    x0, lower, upper = _start(family, objective.RGB, XYZ_n, K)
+    if not np.all(np.isfinite(objective.residuals(x0))):
         raise CalibError(
             f"{family.method}: the readings do not determine a display model "
             "(no usable starting point; check the white and black readings)"
         )
-    x, notes = _solve(family.method, residuals, x0, lower, upper)
-    M, c, p, N = unpack(x)
+    if initial_parameters is not None:
+        given = np.asarray(initial_parameters, dtype=float)
+        if given.shape == x0.shape and np.all(np.isfinite(given)):
+            given = np.clip(given, lower + 1e-9, upper - 1e-9)
+            if np.all(np.isfinite(objective.residuals(given))):
+                x0 = given
+    jacobian = objective.jacobian if objective.has_jacobian else None
+    x, notes = _solve(family.method, objective.residuals, x0, lower, upper, jacobian)
+    M, c, p, N = objective.unpack(x)
     model = MatrixDisplayModel(
         method=family.method,
         matrix_cd_m2=M * Y_w,
         curves=family.curves(c, p),
         parameter_count=12 + family.size,
         notes=tuple(notes),
+        fit_parameters=x,
     )
     return model, (N if K else np.zeros((3, INTERACTION_TERM_COUNT)))
 
 
 def fit_matrix_gamma(
-    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    *,
+    white_XYZ_cd_m2: ArrayLike | None = None,
+    initial_parameters: ArrayLike | None = None,
 ) -> MatrixDisplayModel:
     """Fit a matrix with one power-law tone curve shared by all channels.
 
@@ -327,19 +458,35 @@ def fit_matrix_gamma(
         Readings (N, 3), cd/m².
     white_XYZ_cd_m2
         Reference white for the CIELAB weighting; the measured white by default.
+    initial_parameters
+        Where to start: the :attr:`~MatrixDisplayModel.fit_parameters` of an earlier
+        fit of the same model with the same white (for a cross-validation fold, the
+        fit to every patch); from the readings by default.
     """
-    return _fit(gamma_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(
+        gamma_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2, initial_parameters=initial_parameters
+    )[0]
 
 
 def fit_matrix_gog(
-    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    *,
+    white_XYZ_cd_m2: ArrayLike | None = None,
+    initial_parameters: ArrayLike | None = None,
 ) -> MatrixDisplayModel:
     """Fit a matrix with per-channel gain-offset-gamma curves (see :func:`fit_matrix_gamma`)."""
-    return _fit(gog_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(
+        gog_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2, initial_parameters=initial_parameters
+    )[0]
 
 
 def fit_matrix_gog_shared(
-    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    *,
+    white_XYZ_cd_m2: ArrayLike | None = None,
+    initial_parameters: ArrayLike | None = None,
 ) -> MatrixDisplayModel:
     """Fit a matrix with one gain-offset-gamma curve shared by the three channels.
 
@@ -348,29 +495,51 @@ def fit_matrix_gog_shared(
     two curve parameters instead of six, so small charts determine it. Each
     channel keeps its own black share. See :func:`fit_matrix_gamma`.
     """
-    return _fit(gog_family(shared=True), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(
+        gog_family(shared=True),
+        RGB,
+        XYZ_cd_m2,
+        white_XYZ_cd_m2,
+        initial_parameters=initial_parameters,
+    )[0]
 
 
 def fit_matrix_para(
-    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    *,
+    white_XYZ_cd_m2: ArrayLike | None = None,
+    initial_parameters: ArrayLike | None = None,
 ) -> MatrixDisplayModel:
     """Fit a matrix with per-channel power curves with a linear toe (ICC ``para``).
 
     The IEC 61966-2-1 (sRGB) shape: (a·x + 1 − a)^γ above a toe d, a straight line
     from black below it (see :func:`fit_matrix_gamma`).
     """
-    return _fit(para_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(
+        para_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2, initial_parameters=initial_parameters
+    )[0]
 
 
 def fit_matrix_para_shared(
-    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    *,
+    white_XYZ_cd_m2: ArrayLike | None = None,
+    initial_parameters: ArrayLike | None = None,
 ) -> MatrixDisplayModel:
     """Fit a matrix with one power curve with a linear toe shared by the three channels.
 
     Three curve parameters (gain, gamma, toe) for panels calibrated to sRGB; each channel
     keeps its own black share. See :func:`fit_matrix_para`.
     """
-    return _fit(para_family(shared=True), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(
+        para_family(shared=True),
+        RGB,
+        XYZ_cd_m2,
+        white_XYZ_cd_m2,
+        initial_parameters=initial_parameters,
+    )[0]
 
 
 def fit_matrix_shaper(
@@ -380,6 +549,7 @@ def fit_matrix_shaper(
     white_XYZ_cd_m2: ArrayLike | None = None,
     knot_count: int = 12,
     smoothness: float = 0.5,
+    initial_parameters: ArrayLike | None = None,
 ) -> MatrixDisplayModel:
     """Fit a matrix with per-channel monotone tabulated shaper curves.
 
@@ -387,7 +557,13 @@ def fit_matrix_shaper(
     neighbouring knots, so sparse data gives a smooth curve rather than a
     wiggly one. See :func:`fit_matrix_gamma` for the other parameters.
     """
-    return _fit(shaper_family(knot_count, smoothness), RGB, XYZ_cd_m2, white_XYZ_cd_m2)[0]
+    return _fit(
+        shaper_family(knot_count, smoothness),
+        RGB,
+        XYZ_cd_m2,
+        white_XYZ_cd_m2,
+        initial_parameters=initial_parameters,
+    )[0]
 
 
 def fit_interaction_shaper(
@@ -397,6 +573,7 @@ def fit_interaction_shaper(
     white_XYZ_cd_m2: ArrayLike | None = None,
     knot_count: int = 12,
     smoothness: float = 0.5,
+    initial_parameters: ArrayLike | None = None,
 ) -> tuple[MatrixDisplayModel, NDArray[np.float64]]:
     """Fit a matrix-shaper plus a 3×4 matrix N on :func:`interaction_terms` of the shapes.
 
@@ -412,13 +589,25 @@ def fit_interaction_shaper(
         XYZ_cd_m2,
         white_XYZ_cd_m2,
         interactions=True,
+        initial_parameters=initial_parameters,
     )
 
 
 def fit_interaction_para(
-    RGB: ArrayLike, XYZ_cd_m2: ArrayLike, *, white_XYZ_cd_m2: ArrayLike | None = None
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    *,
+    white_XYZ_cd_m2: ArrayLike | None = None,
+    initial_parameters: ArrayLike | None = None,
 ) -> tuple[MatrixDisplayModel, NDArray[np.float64]]:
     """Fit per-channel linear-toe curves plus the interaction terms (see
     :func:`fit_interaction_shaper`): the ``lut-para`` model's base, nine curve parameters
     where the shaper has 36."""
-    return _fit(para_family(), RGB, XYZ_cd_m2, white_XYZ_cd_m2, interactions=True)
+    return _fit(
+        para_family(),
+        RGB,
+        XYZ_cd_m2,
+        white_XYZ_cd_m2,
+        interactions=True,
+        initial_parameters=initial_parameters,
+    )

@@ -19,7 +19,9 @@ from calib.model.curves import (
     PowerCurve,
     ShaperCurve,
     ToneCurve,
+    linear_toe_derivatives,
     linear_toe_drive,
+    shaper_derivatives,
     shaper_knots,
 )
 
@@ -38,6 +40,10 @@ Vector = NDArray[np.float64]
 DriveFunction = Callable[[Vector, Vector, Vector], Vector]
 #: ``curves(black shares (3,), curve parameters)`` → the R, G, B tone curves.
 CurvesFunction = Callable[[Vector, Vector], tuple[ToneCurve, ...]]
+#: ``derivatives(RGB (N, 3), curve parameters)`` → the drives without black shares
+#: g (N, 3) (``drive`` is c + (1 − c)·g) and their derivatives by the curve parameters
+#: (N, 3, size).
+DerivativesFunction = Callable[[Vector, Vector], tuple[Vector, Vector]]
 
 
 @dataclass(frozen=True)
@@ -55,6 +61,12 @@ class Family:
     #: A penalty weighed like √N readings keeps its pull as data grows (a smoothness
     #: prior); one that is not fades as 1/√N (a prior for sparse data only).
     penalty_grows_with_data: bool = True
+    #: The drives' derivatives, for the fit's analytic Jacobian (see
+    #: :data:`DerivativesFunction`); None: finite differences.
+    derivatives: DerivativesFunction | None = None
+    #: The penalty's derivative by the curve parameters (rows, size); None: finite
+    #: differences.
+    penalty_derivative: Callable[[Vector], Vector] | None = None
 
 
 def gamma_family() -> Family:
@@ -66,9 +78,36 @@ def gamma_family() -> Family:
     def curves(c: Vector, p: Vector) -> tuple[ToneCurve, ...]:
         return tuple(PowerCurve(float(p[0]), float(c[i])) for i in range(3))
 
+    def derivatives(RGB: Vector, p: Vector) -> tuple[Vector, Vector]:
+        lit = RGB > 0.0
+        g = np.where(lit, np.where(lit, RGB, 1.0) ** p[0], 0.0)
+        return g, (g * np.log(np.where(lit, RGB, 1.0)))[..., None]
+
     return Family(
-        "matrix-gamma", 1, lambda: np.array([2.2]), np.array([0.3]), np.array([6.0]), drive, curves
+        "matrix-gamma",
+        1,
+        lambda: np.array([2.2]),
+        np.array([0.3]),
+        np.array([6.0]),
+        drive,
+        curves,
+        derivatives=derivatives,
     )
+
+
+def _per_channel_derivatives(d_q: Vector, shared: bool) -> Vector:
+    """Lay out derivatives by each channel's own parameters (N, 3, n) as (N, 3, size).
+
+    Channel i's n parameters are i·n … i·n + n − 1 of the family's, or the same n for
+    every channel when ``shared``.
+    """
+    count, _, n = d_q.shape
+    if shared:
+        return d_q
+    out = np.zeros((count, 3, 3 * n))
+    for i in range(3):
+        out[:, i, i * n : (i + 1) * n] = d_q[:, i, :]
+    return out
 
 
 #: Pull of the gain-offset-gamma gains toward 1 (no toe): worth 8 ΔE-residuals per unit of
@@ -97,6 +136,22 @@ def gog_family(*, shared: bool = False) -> Family:
     def penalty(p: Vector) -> Vector:
         return GOG_GAIN_PRIOR * (p[0::2] - 1.0)
 
+    def derivatives(RGB: Vector, p: Vector) -> tuple[Vector, Vector]:
+        q = per_channel(p)
+        gain, gamma = q[0::2], q[1::2]
+        base = np.maximum(gain * RGB + 1.0 - gain, 0.0)
+        lit = base > 0.0
+        safe = np.where(lit, base, 1.0)
+        g = np.where(lit, safe**gamma, 0.0)
+        d_gain = np.where(lit, gamma * safe ** (gamma - 1.0) * (RGB - 1.0), 0.0)
+        d_gamma = g * np.log(safe)
+        return g, _per_channel_derivatives(np.stack([d_gain, d_gamma], axis=-1), shared)
+
+    def penalty_derivative(p: Vector) -> Vector:
+        out = np.zeros((pairs, 2 * pairs))
+        out[np.arange(pairs), 2 * np.arange(pairs)] = GOG_GAIN_PRIOR
+        return out
+
     return Family(
         "matrix-gog-shared" if shared else "matrix-gog",
         2 * pairs,
@@ -107,6 +162,8 @@ def gog_family(*, shared: bool = False) -> Family:
         curves,
         penalty,
         penalty_grows_with_data=False,
+        derivatives=derivatives,
+        penalty_derivative=penalty_derivative,
     )
 
 
@@ -124,6 +181,16 @@ def tangent_toe(gain: Vector, gamma: Vector) -> Vector:
     with np.errstate(divide="ignore", invalid="ignore"):
         d = (1.0 - gain) / (gain * (gamma - 1.0))
     return np.clip(np.nan_to_num(d, nan=TOE_BOUNDS[0], posinf=TOE_BOUNDS[1]), *TOE_BOUNDS)
+
+
+def tangent_toe_derivatives(gain: Vector, gamma: Vector) -> tuple[Vector, Vector]:
+    """Return the derivatives of :func:`tangent_toe` by the gain and by gamma (0 where clipped)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = (1.0 - gain) / (gain * (gamma - 1.0))
+        inside = np.isfinite(d) & (d > TOE_BOUNDS[0]) & (d < TOE_BOUNDS[1])
+        d_gain = -1.0 / (gain**2 * (gamma - 1.0))
+        d_gamma = -(1.0 - gain) / (gain * (gamma - 1.0) ** 2)
+    return np.where(inside, d_gain, 0.0), np.where(inside, d_gamma, 0.0)
 
 
 def para_family(*, shared: bool = False) -> Family:
@@ -151,6 +218,20 @@ def para_family(*, shared: bool = False) -> Family:
     def penalty(p: Vector) -> Vector:
         return TOE_PRIOR * (p[2::3] - tangent_toe(p[0::3], p[1::3]))
 
+    def derivatives(RGB: Vector, p: Vector) -> tuple[Vector, Vector]:
+        q = per_channel(p)
+        g, d_q = linear_toe_derivatives(RGB, q[0::3], q[1::3], q[2::3])
+        return g, _per_channel_derivatives(d_q, shared)
+
+    def penalty_derivative(p: Vector) -> Vector:
+        d_gain, d_gamma = tangent_toe_derivatives(p[0::3], p[1::3])
+        out = np.zeros((sets, 3 * sets))
+        rows = np.arange(sets)
+        out[rows, 3 * rows] = -TOE_PRIOR * d_gain
+        out[rows, 3 * rows + 1] = -TOE_PRIOR * d_gamma
+        out[rows, 3 * rows + 2] = TOE_PRIOR
+        return out
+
     return Family(
         "matrix-para-shared" if shared else "matrix-para",
         3 * sets,
@@ -161,6 +242,8 @@ def para_family(*, shared: bool = False) -> Family:
         curves,
         penalty,
         penalty_grows_with_data=False,
+        derivatives=derivatives,
+        penalty_derivative=penalty_derivative,
     )
 
 
@@ -190,6 +273,24 @@ def shaper_family(knot_count: int, smoothness: float) -> Family:
         slopes = p.reshape(3, K)
         return smoothness * np.diff(slopes, axis=1).ravel()
 
+    knot_array = np.asarray(knots)
+
+    def derivatives(RGB: Vector, p: Vector) -> tuple[Vector, Vector]:
+        g = np.empty_like(RGB)
+        d_g = np.zeros((len(RGB), 3, 3 * K))
+        for i in range(3):
+            x = np.clip(RGB[:, i], 0.0, 1.0)
+            g[:, i], d_g[:, i, i * K : (i + 1) * K] = shaper_derivatives(
+                knot_array, p[i * K : (i + 1) * K], x
+            )
+        return g, d_g
+
+    difference = np.diff(np.eye(K), axis=0)  # (K − 1, K): s_{k+1} − s_k
+    penalty_matrix = np.asarray(smoothness * np.kron(np.eye(3), difference), dtype=np.float64)
+
+    def penalty_derivative(p: Vector) -> Vector:
+        return penalty_matrix
+
     return Family(
         "matrix-shaper",
         3 * K,
@@ -199,4 +300,6 @@ def shaper_family(knot_count: int, smoothness: float) -> Family:
         drive,
         curves,
         penalty,
+        derivatives=derivatives,
+        penalty_derivative=penalty_derivative,
     )

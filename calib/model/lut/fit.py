@@ -82,6 +82,7 @@ def _fit_base(
     XYZ: NDArray[np.float64],
     white: NDArray[np.float64],
     base: str = "shaper",
+    initial_parameters: ArrayLike | None = None,
 ) -> tuple[MatrixDisplayModel, NDArray[np.float64] | None, list[str]]:
     """Return the base's matrix-shaper, its interaction matrix (None: none), and its notes.
 
@@ -89,7 +90,8 @@ def _fit_base(
     the sums of their primaries: on an additive display they would follow the noise of
     the few white readings (on ``ips`` they took a 159-patch plan from 0.147 to 0.184
     ΔE2000 against the truth). Without the patches to tell, the terms stay in. ``base``
-    names the curves' family (a key of :data:`_BASES`).
+    names the curves' family (a key of :data:`_BASES`); ``initial_parameters`` start
+    the base's fit (see :func:`~calib.model.matrix.fit_matrix_gamma`).
     """
     if base not in _BASES:
         raise CalibError(f"unknown lut base {base!r}: choose one of {', '.join(_BASES)}")
@@ -97,10 +99,14 @@ def _fit_base(
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FitWarning)
         if is_additive(RGB, XYZ, unknown=False):
-            shaper = additive_fit(RGB, XYZ, white_XYZ_cd_m2=white)
+            shaper = additive_fit(
+                RGB, XYZ, white_XYZ_cd_m2=white, initial_parameters=initial_parameters
+            )
             interaction = None
         else:
-            shaper, interaction = interaction_fit(RGB, XYZ, white_XYZ_cd_m2=white)
+            shaper, interaction = interaction_fit(
+                RGB, XYZ, white_XYZ_cd_m2=white, initial_parameters=initial_parameters
+            )
     notes = [f"lut base: {w.message}" for w in caught if issubclass(w.category, FitWarning)]
     return shaper, interaction, notes
 
@@ -153,6 +159,7 @@ def fit_lut(
     white_XYZ_cd_m2: ArrayLike | None = None,
     grid_points: int = DEFAULT_GRID_POINTS,
     base: str = "shaper",
+    initial_parameters: ArrayLike | None = None,
 ) -> LutDisplayModel:
     """Fit the non-additive ``lut`` model: a base with interaction terms plus a CLUT correction.
 
@@ -167,6 +174,11 @@ def fit_lut(
         CLUT nodes per axis, 5 to 13 (the fit's unknowns are 3·g³).
     base
         The base's curves: ``"shaper"``, or ``"para"`` (:func:`fit_lut_para`).
+    initial_parameters
+        Where the base's fit starts: an earlier fit's
+        :attr:`~calib.model.lut.LutDisplayModel.fit_parameters` with the same white
+        and base (for a cross-validation fold, the fit to every patch); from the
+        readings by default.
 
     Returns
     -------
@@ -201,7 +213,7 @@ def fit_lut(
     """
     RGB, XYZ, white, notes = _check_inputs(RGB, XYZ_cd_m2, white_XYZ_cd_m2, grid_points)
     Y_w = float(white[1])
-    shaper, interaction, base_notes = _fit_base(RGB, XYZ, white, base)
+    shaper, interaction, base_notes = _fit_base(RGB, XYZ, white, base, initial_parameters)
     notes.extend(base_notes)
     terms = np.zeros((3, INTERACTION_TERM_COUNT)) if interaction is None else interaction
     curves = a_curves(shaper)
@@ -234,6 +246,7 @@ def fit_lut_para(
     *,
     white_XYZ_cd_m2: ArrayLike | None = None,
     grid_points: int = DEFAULT_GRID_POINTS,
+    initial_parameters: ArrayLike | None = None,
 ) -> LutDisplayModel:
     """Fit the ``lut-para`` model: :func:`fit_lut` on a base of linear-toe curves.
 
@@ -242,5 +255,10 @@ def fit_lut_para(
     takes up what the curves miss.
     """
     return fit_lut(
-        RGB, XYZ_cd_m2, white_XYZ_cd_m2=white_XYZ_cd_m2, grid_points=grid_points, base="para"
+        RGB,
+        XYZ_cd_m2,
+        white_XYZ_cd_m2=white_XYZ_cd_m2,
+        grid_points=grid_points,
+        base="para",
+        initial_parameters=initial_parameters,
     )

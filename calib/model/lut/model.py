@@ -73,6 +73,11 @@ class LutDisplayModel(PredictedWhiteBlack):
         return self.shaper.curves
 
     @property
+    def fit_parameters(self) -> NDArray[np.float64] | None:
+        """Get the base's fit parameters, to start another fit of this model from."""
+        return self.shaper.fit_parameters
+
+    @property
     def grid_points(self) -> int:
         """Get the number of CLUT nodes per axis."""
         assert self.a2b.clut is not None
