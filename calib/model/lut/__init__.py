@@ -8,8 +8,8 @@ For displays whose channels do not add (a white sub-pixel, ABL, crosstalk):
    jointly; where white and the secondaries are the sums of their primaries
    (within 3 %), :func:`~calib.model.matrix.fit_matrix_shaper` alone (N = 0).
    The curves, normalised to [0, 1], become the profile's A curves
-   (4096-entry tables), so the CLUT is indexed by each channel's linear
-   drive a.
+   (tables that rise wherever the curves do, a 16-bit code an entry at
+   least), so the CLUT is indexed by each channel's linear drive a.
 2. The CLUT holds XYZ at the nodes of a g³ grid in a (g = 9 by default):
    this base, M·T + N·φ (the min term is reproduced exactly by tetrahedral
    interpolation, the products to within h²/4 of their coefficient), plus a

@@ -2,33 +2,78 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from calib.errors import CalibError
-from calib.model.lut.grid import A_CURVE_ENTRIES
+from calib.model.curves import ToneCurve
 from calib.model.matrix import MatrixDisplayModel
 from profiles.icc.clut import CLUT
 from profiles.icc.curves import TabulatedCurve
 from profiles.icc.lut import PCS_XYZ_SCALE, LutAToB, XYZ_to_PCS_encoded
 
-__all__ = ["EncodedTable", "a_curves", "encode_a2b"]
+__all__ = ["A_CURVE_ENTRY_CHOICES", "EncodedTable", "a_curves", "encode_a2b", "rising_table"]
+
+#: Entry counts the A curves may have (the ICC ``mft2`` limit is 4096): near black a
+#: table that rises a code an entry departs from linear light by fewer codes the fewer
+#: entries it has, elsewhere it follows the curve more closely the more it has.
+A_CURVE_ENTRY_CHOICES = (4096, 2048, 1024, 768, 512, 384, 256, 192, 128)
 
 #: Node values this far outside the PCS range (share of white) are clipped silently.
 _CLIP_TOLERANCE = 1e-3
 
 
 def a_curves(shaper: MatrixDisplayModel) -> tuple[TabulatedCurve, ...]:
-    """Return the shaper's curves normalised to run from 0 to 1: the profile's A curves."""
-    x = np.linspace(0.0, 1.0, A_CURVE_ENTRIES)
-    curves = []
-    for curve in shaper.curves:
-        black = float(getattr(curve, "black_share", 0.0))
-        shape = (curve.evaluate(x) - black) / (1.0 - black)
-        curves.append(TabulatedCurve(np.clip(shape, 0.0, 1.0)))
-    return tuple(curves)
+    """Return the shaper's curves normalised to run from 0 to 1: the profile's A curves.
+
+    Tables of :func:`rising_table`, all three with the entry count (of
+    :data:`A_CURVE_ENTRY_CHOICES`) that keeps the worst of them nearest its curve at
+    every 16-bit code.
+    """
+    codes = np.arange(65536) / 65535.0
+    shapes = [_normalised(curve) for curve in shaper.curves]
+    exact = [shape(codes) for shape in shapes]
+    best: tuple[float, tuple[TabulatedCurve, ...]] | None = None
+    for entries in A_CURVE_ENTRY_CHOICES:
+        x = np.linspace(0.0, 1.0, entries)
+        tables = tuple(rising_table(shape(x)) for shape in shapes)
+        worst = max(
+            float(np.abs(table.evaluate(codes) - values).max())
+            for table, values in zip(tables, exact, strict=True)
+        )
+        if best is None or worst < best[0]:
+            best = (worst, tables)
+    assert best is not None
+    return best[1]
+
+
+def _normalised(curve: ToneCurve) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """Return the curve with its black taken out, running from 0 to 1."""
+    black = float(getattr(curve, "black_share", 0.0))
+    return lambda x: np.clip((curve.evaluate(x) - black) / (1.0 - black), 0.0, 1.0)
+
+
+def rising_table(values: ArrayLike) -> TabulatedCurve:
+    """Return the table of a curve's values at its entries that rises wherever they do.
+
+    Each entry above the last value is at least one code (1/65535) above the last
+    entry, so the table, interpolated between its entries, rises strictly there too:
+    every input code gives its own CLUT input. (Entries rounded one by one are equal
+    for many entries near black, where linear light rises by less than a code an
+    entry, and all the codes across such a run give one colour.) Where the values are
+    flat the table is.
+
+    >>> table = rising_table(np.linspace(0.0, 1.0, 256) ** 2.4)
+    >>> table.codes[:6].tolist(), int(np.diff(table.codes.astype(int)).min())
+    ([0, 1, 2, 3, 4, 5], 1)
+    """
+    y = np.clip(np.asarray(values, dtype=np.float64), 0.0, 1.0) * 65535.0
+    rises = np.concatenate(([0], np.cumsum(np.diff(y) > 0)))
+    codes = np.maximum.accumulate(np.round(y) - rises) + rises
+    return TabulatedCurve(np.minimum(codes, 65535.0) / 65535.0)
 
 
 @dataclass(frozen=True)
