@@ -28,6 +28,7 @@ __all__ = [
     "PlanSpec",
     "make_patch_set",
     "grow_plan_for_lut",
+    "lut_plan_fit_patches",
     "make_plan",
     "patch_set_black",
     "patch_set_grey_ramp",
@@ -196,28 +197,54 @@ def make_plan(spec: PlanSpec | None = None) -> Plan:
 #: Fitting patches a fixed plan grows to when the display's channels do not add.
 LUT_PLAN_FIT_PATCHES = 128
 
+#: ... and when they miss adding by less than :data:`STRONG_MIXING_ERROR` (mild crosstalk).
+MILD_LUT_PLAN_FIT_PATCHES = 96
 
-def grow_plan_for_lut(plan: Plan, additive: bool) -> Plan:
+#: The mixing error (:func:`calib.model.checks.worst_mixing_error`) from which the LUT
+#: gets :data:`LUT_PLAN_FIT_PATCHES` rather than :data:`MILD_LUT_PLAN_FIT_PATCHES`.
+STRONG_MIXING_ERROR = 0.10
+
+
+def lut_plan_fit_patches(mixing_error: float) -> int:
+    """Return the fitting patches a grown plan has at a display's mixing error (0.05 = 5 %).
+
+    The LUT corrects what the matrix model underneath it misses, which grows with how far
+    the channels are from adding: on the simulated displays a 5 % crosstalk's LUT profile
+    is 0.155-0.162 ΔE2000 off the truth with 96 fitting patches and 0.149-0.153 with 128,
+    a 33 % WOLED's 0.22-0.25 and 0.21-0.22 (``docs/benchmarks.md``).
+
+    >>> lut_plan_fit_patches(0.05), lut_plan_fit_patches(0.33)
+    (96, 128)
+    """
+    return (
+        LUT_PLAN_FIT_PATCHES if mixing_error >= STRONG_MIXING_ERROR else MILD_LUT_PLAN_FIT_PATCHES
+    )
+
+
+def grow_plan_for_lut(plan: Plan, mixing_error: float | None) -> Plan:
     """Return the plan with more space-filling patches when the display is not additive.
 
     With ``plan.spec.grow_for_lut`` (a fixed plan whose size the user did not choose) and
-    readings that show the channels do not add (``additive`` False, as
-    :func:`calib.model.checks.is_additive` decides), the fitting set grows to
-    :data:`LUT_PLAN_FIT_PATCHES`, continuing the same Sobol sequence, appended after the
-    verification set (so the patches already planned keep their sample ids). Otherwise
-    the plan is returned as is.
+    readings that show the channels do not add (``mixing_error`` over
+    :data:`calib.model.checks.ADDITIVITY_TOLERANCE`; None when the readings cannot tell
+    yet), the fitting set grows to :func:`lut_plan_fit_patches`, continuing the same Sobol
+    sequence, appended after the verification set (so the patches already planned keep
+    their sample ids). Otherwise the plan is returned as is.
     """
+    from calib.model.checks import ADDITIVITY_TOLERANCE
+
     spec = plan.spec
     fitting = int(plan.mask("fit").sum())
     if (
         not spec.grow_for_lut
         or spec.chart is not None
-        or additive
-        or fitting >= LUT_PLAN_FIT_PATCHES
+        or mixing_error is None
+        or mixing_error <= ADDITIVITY_TOLERANCE
+        or fitting >= lut_plan_fit_patches(mixing_error)
         or len(plan) > len(make_plan(spec))  # grown already
     ):
         return plan
-    extra = LUT_PLAN_FIT_PATCHES - fitting
+    extra = lut_plan_fit_patches(mixing_error) - fitting
     more = make_patch_set("space-filling", spec.space_filling + extra, seed=spec.seed)
     RGB = np.vstack([plan.RGB, more[spec.space_filling :]])
     return Plan(spec, RGB, plan.roles + ("fit",) * extra)
@@ -235,8 +262,8 @@ def plan_readings(
 
 def grown_plan(plan: Plan, by_id: dict[str, MeasuredPatch]) -> Plan:
     """The plan, grown for the LUT model once the readings show the channels do not add."""
-    from calib.model.checks import is_additive
+    from calib.model.checks import worst_mixing_error
 
     if not plan.spec.grow_for_lut:
         return plan
-    return grow_plan_for_lut(plan, is_additive(*plan_readings(plan, by_id)))
+    return grow_plan_for_lut(plan, worst_mixing_error(*plan_readings(plan, by_id)))

@@ -10,7 +10,13 @@ import pytest
 
 from calib.calibrate import measure
 from calib.errors import CalibError
-from calib.patches import LUT_PLAN_FIT_PATCHES, PlanSpec, grow_plan_for_lut, make_plan
+from calib.patches import (
+    LUT_PLAN_FIT_PATCHES,
+    MILD_LUT_PLAN_FIT_PATCHES,
+    PlanSpec,
+    grow_plan_for_lut,
+    make_plan,
+)
 from calib.specs import RunSpecs, run_specs
 from profiles.argyll import read_ti3
 
@@ -25,16 +31,21 @@ def settings_for(tmp_path: Path, preset: str, **extra) -> RunSpecs:
 def test_grow_plan_continues_the_sobol_sequence_after_the_verification_set() -> None:
     spec = PlanSpec(space_filling=16, verification=8, grow_for_lut=True)
     plan = make_plan(spec)
-    assert grow_plan_for_lut(plan, True) is plan  # additive (or not known yet): as is
-    grown = grow_plan_for_lut(plan, False)
+    assert grow_plan_for_lut(plan, None) is plan  # not known yet: as is
+    assert grow_plan_for_lut(plan, 0.03) is plan  # additive within the tolerance
+    mild = grow_plan_for_lut(plan, 0.05)  # mild crosstalk: fewer patches
+    assert int(mild.mask("fit").sum()) == MILD_LUT_PLAN_FIT_PATCHES
+    assert grow_plan_for_lut(plan, 0.0999).RGB.shape == mild.RGB.shape
+    grown = grow_plan_for_lut(plan, 0.10)
     assert int(grown.mask("fit").sum()) == LUT_PLAN_FIT_PATCHES
     assert np.array_equal(grown.RGB[: len(plan)], plan.RGB) and grown.roles[-1] == "fit"
     longer = make_plan(PlanSpec(space_filling=16 + len(grown) - len(plan), verification=8))
     sobol = longer.RGB[longer.mask("fit")][-(len(grown) - len(plan)) - 1 : -1]
     assert np.allclose(grown.RGB[len(plan) :], sobol)  # the same sequence, continued
-    assert grow_plan_for_lut(grown, False) is grown  # once
+    assert grow_plan_for_lut(grown, 0.33) is grown  # once
+    assert np.array_equal(grown.RGB[: len(mild)], mild.RGB)  # the mild growth's start
     fixed = make_plan(PlanSpec(space_filling=16, verification=8))  # --patches given
-    assert grow_plan_for_lut(fixed, False) is fixed
+    assert grow_plan_for_lut(fixed, 0.33) is fixed
 
 
 def test_a_non_additive_display_gets_the_patches_its_lut_needs(tmp_path: Path) -> None:
