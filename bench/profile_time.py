@@ -2,6 +2,7 @@
 
     python bench/profile_time.py                  # ips and woled, 500 patches, 3 rounds
     python bench/profile_time.py --rounds 5 --ti3 a.ti3 --ti3 b.ti3
+    python bench/profile_time.py --baseline /tmp/old   # also an older tree, same rounds
 
 Each .ti3 (by default measured here on the simulator: ``calib calibrate --no-calibration
 --patches 500``, i.e. 500 space-filling patches plus the fixed plan's ramps and
@@ -14,9 +15,11 @@ printed as a table with the ratio colprof / calib (the issue 13 goal: 10 or more
 colprof runs on one core. Then, once, where ``calib profile auto`` spends its time: the
 interpreter with the imports alone, and the fits per model (in process).
 
-The calib commands run the code next to this script (``PYTHONPATH``). On a shared machine
-other jobs change every figure; the ratios of one run are comparable, the absolute times
-only with the machine's load (printed).
+The calib commands run the code next to this script (``PYTHONPATH``); with ``--baseline``
+(a folder holding an older ``calib``, ``drivers`` and ``profiles``, e.g. ``git archive``
+of a commit) its two commands run too, in the same rounds, labelled "(baseline)". On a
+shared machine other jobs change every figure; the ratios of one run are comparable, the
+absolute times only with the machine's load (printed, with the profiles' agreement).
 """
 
 from __future__ import annotations
@@ -39,19 +42,19 @@ IMPORTS = (
 )
 
 
-def environment() -> dict[str, str]:
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+def environment(root: Path = ROOT) -> dict[str, str]:
+    env = dict(os.environ, PYTHONPATH=str(root))
     for variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         env.setdefault(variable, "1")
     return env
 
 
-def run(command: list[str], cwd: Path) -> str:
-    """Run ``command`` with stdin closed; return its output (fails loudly)."""
+def run(command: list[str], cwd: Path, root: Path = ROOT) -> str:
+    """Run ``command`` with stdin closed, ``root``'s code; return its output (fails loudly)."""
     result = subprocess.run(
         command,
         cwd=cwd,
-        env=environment(),
+        env=environment(root),
         stdin=subprocess.DEVNULL,
         capture_output=True,
         text=True,
@@ -62,10 +65,10 @@ def run(command: list[str], cwd: Path) -> str:
     return result.stdout
 
 
-def timed(command: list[str], cwd: Path) -> float:
+def timed(command: list[str], cwd: Path, root: Path = ROOT) -> float:
     """Run ``command``; return its wall time, s."""
     start = time.perf_counter()
-    run(command, cwd)
+    run(command, cwd, root)
     return time.perf_counter() - start
 
 
@@ -80,15 +83,48 @@ def measured_ti3(folder: Path, display: str) -> Path:
     return output.with_suffix(".ti3")
 
 
-def commands(ti3: Path, out: Path) -> dict[str, list[str]]:
-    calib = [sys.executable, "-m", "calib", "profile", str(ti3)]
-    return {
-        "colprof -qm -as": ["timeout", "300", "colprof", "-qm", "-as", "-O"]
-        + [str(out / f"{ti3.stem}-colprof.icc"), str(ti3.with_suffix(""))],
-        "calib auto": calib + ["-o", str(out / f"{ti3.stem}-auto.icc")],
-        f"calib {MATRIX_MODEL}": calib
-        + ["--model", MATRIX_MODEL, "-o", str(out / f"{ti3.stem}-matrix.icc")],
+def commands(ti3: Path, out: Path, baseline: Path | None) -> dict[str, tuple[list[str], Path]]:
+    """Each command of a round by label, with the tree whose code it runs."""
+    calib = [sys.executable, "-m", "calib", "profile", str(ti3), "--json"]
+    trees = [("", ROOT)] + ([] if baseline is None else [(" (baseline)", baseline)])
+    found: dict[str, tuple[list[str], Path]] = {
+        "colprof -qm -as": (
+            ["timeout", "300", "colprof", "-qm", "-as", "-O"]
+            + [str(out / f"{ti3.stem}-colprof.icc"), str(ti3.with_suffix(""))],
+            ROOT,
+        )
     }
+    for suffix, root in trees:
+        tag = "-baseline" if suffix else ""
+        found[f"calib auto{suffix}"] = (
+            calib + ["-o", str(out / f"{ti3.stem}-auto{tag}.icc")],
+            root,
+        )
+        found[f"calib {MATRIX_MODEL}{suffix}"] = (
+            calib + ["--model", MATRIX_MODEL, "-o", str(out / f"{ti3.stem}-matrix{tag}.icc")],
+            root,
+        )
+    return found
+
+
+def agreement(stem: str, out: Path, reports: dict[tuple[str, str], str]) -> list[str]:
+    """How the last round's profiles of this tree and the baseline's differ."""
+    import json
+
+    lines = []
+    for label, name in (("calib auto", "auto"), (f"calib {MATRIX_MODEL}", "matrix")):
+        new = json.loads(reports[(stem, label)])
+        old = json.loads(reports[(stem, f"{label} (baseline)")])
+        a = (out / f"{stem}-{name}.icc").read_bytes()
+        b = (out / f"{stem}-{name}-baseline.icc").read_bytes()
+        differing = sum(x != y for x, y in zip(a, b, strict=False)) + abs(len(a) - len(b))
+        lines.append(
+            f"  {label}: model {new['model']} (baseline {old['model']}), held-out mean "
+            f"{new['heldout_dE2000']['mean']} (baseline {old['heldout_dE2000']['mean']}), "
+            f"self-fit mean {new['fit_dE2000']['mean']} (baseline "
+            f"{old['fit_dE2000']['mean']}), {differing} of {len(a)} profile bytes differ"
+        )
+    return lines
 
 
 def where_the_time_goes(ti3: Path, folder: Path) -> list[str]:
@@ -128,6 +164,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--ti3", type=Path, action="append", help="files to profile")
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--baseline", type=Path, help="an older tree to time alongside")
     args = parser.parse_args()
     if shutil.which("colprof") is None:
         raise SystemExit("colprof (ArgyllCMS) is not installed")
@@ -136,17 +173,30 @@ def main() -> None:
         files = args.ti3 or [measured_ti3(folder, display) for display in ("ips", "woled")]
         files = [shutil.copy(f, folder / Path(f).name) for f in files]
         times: dict[tuple[str, str], list[float]] = {}
+        reports: dict[tuple[str, str], str] = {}
+        loads = [os.getloadavg()[0]]
         for _ in range(args.rounds):
             for ti3 in map(Path, files):
-                for label, command in commands(ti3, folder).items():
-                    times.setdefault((ti3.stem, label), []).append(timed(command, folder))
-        print(f"load average before the breakdown: {os.getloadavg()[0]:.2f}")
+                for label, (command, root) in commands(ti3, folder, args.baseline).items():
+                    start = time.perf_counter()
+                    reports[(ti3.stem, label)] = run(command, folder, root)
+                    seconds = time.perf_counter() - start
+                    times.setdefault((ti3.stem, label), []).append(seconds)
+            loads.append(os.getloadavg()[0])
+        print(
+            "load average (1 min) at the start and after each round: "
+            + ", ".join(f"{load:.2f}" for load in loads)
+        )
         print(f"| file | command | median wall (s), {args.rounds} rounds | colprof / this |")
         print("|---|---|---|---|")
         for (stem, label), values in times.items():
             colprof = statistics.median(times[(stem, "colprof -qm -as")])
             median = statistics.median(values)
             print(f"| {stem} | {label} | {median:.2f} | {colprof / median:.2f} |")
+        if args.baseline is not None:
+            for ti3 in map(Path, files):
+                print(f"{ti3.stem}: this tree against the baseline")
+                print("\n".join(agreement(ti3.stem, folder, reports)))
         for ti3 in map(Path, files):
             print(f"{ti3.stem}: where calib profile auto spends its time")
             print("\n".join(where_the_time_goes(ti3, folder)))

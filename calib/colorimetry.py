@@ -140,14 +140,18 @@ def _locus_facets() -> NDArray[np.float64]:
 
     The locus of colour's CIE 1931 2° observer, 360-830 nm, closed by the purple line;
     (a, b) is each facet's outward unit normal, so a·x + b·y + c is the distance
-    outside it. Built from the hull's corners, stored in :mod:`calib.locus`
-    (generated from colour-science's observer, and tested against it).
+    outside it. Built from the hull's corners, stored counter-clockwise in
+    :mod:`calib.locus` (generated from colour-science's observer, and tested against
+    it): one facet per edge, so no scipy.spatial import (its ``ConvexHull`` gives the
+    same facets to 1e-16).
     """
-    from scipy.spatial import ConvexHull
-
     from calib.locus import LOCUS_HULL_xy
 
-    facets = ConvexHull(np.array(LOCUS_HULL_xy, dtype=np.float64)).equations
+    corners = np.array(LOCUS_HULL_xy, dtype=np.float64)
+    edges = np.roll(corners, -1, axis=0) - corners
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1)  # outward, counter-clockwise
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    facets = np.column_stack([normals, -np.sum(normals * corners, axis=1)])
     facets.setflags(write=False)
     return facets
 

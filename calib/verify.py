@@ -18,6 +18,7 @@ from calib.errors import CalibError, FitWarning
 from calib.model import DISPLAY_MODEL_METHODS, fit_display_model
 from calib.model.base import DisplayModel, XYZPredictor
 from calib.model.checks import is_additive, worst_mixing_error
+from calib.model.matrix import remembered_fits
 from calib.model.readings import reference_white
 
 if TYPE_CHECKING:
@@ -324,17 +325,18 @@ def select_model(
     unavailable = {}
     fits: dict[str, DisplayModel] = {}
     fit_warnings: dict[str, tuple[warnings.WarningMessage, ...]] = {}
-    for name in names:
-        try:
-            validated = _cross_validated(RGB, XYZ_cd_m2, name, folds, seed, white_XYZ_cd_m2)
-        except CalibError as exc:  # e.g. too few patches for this model
-            unavailable[name] = str(exc)
-            continue
-        heldout[name] = validated.heldout
-        stats[name] = delta_E_statistics(heldout[name])
-        if validated.full_fit is not None:
-            fits[name] = validated.full_fit
-            fit_warnings[name] = validated.full_fit_warnings
+    with remembered_fits():  # the lut's base is matrix-shaper's fit where the channels add
+        for name in names:
+            try:
+                validated = _cross_validated(RGB, XYZ_cd_m2, name, folds, seed, white_XYZ_cd_m2)
+            except CalibError as exc:  # e.g. too few patches for this model
+                unavailable[name] = str(exc)
+                continue
+            heldout[name] = validated.heldout
+            stats[name] = delta_E_statistics(heldout[name])
+            if validated.full_fit is not None:
+                fits[name] = validated.full_fit
+                fit_warnings[name] = validated.full_fit_warnings
     if not stats:
         raise CalibError("no model can be fitted: " + "; ".join(unavailable.values()))
     names = tuple(n for n in names if n in stats)

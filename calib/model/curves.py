@@ -27,6 +27,7 @@ __all__ = [
     "linear_toe_derivatives",
     "linear_toe_drive",
     "shaper_derivatives",
+    "shaper_drive",
     "shaper_knots",
 ]
 
@@ -201,6 +202,23 @@ def shaper_knots(count: int = 12, power: float = 1.7) -> tuple[float, ...]:
     return tuple(float((k / count) ** power) for k in range(1, count + 1))
 
 
+def shaper_drive(
+    knots: NDArray[np.float64], slopes: NDArray[np.float64], x: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Return the shaper of ``knots`` and log–log ``slopes`` (without black) at x in [0, 1]."""
+    log_knots = np.log(knots)
+    # log g at each knot, anchored at g(1) = 1
+    seg_len = np.diff(log_knots)
+    log_u = np.concatenate([-np.cumsum((slopes[1:] * seg_len)[::-1])[::-1], [0.0]])
+    with np.errstate(divide="ignore"):
+        log_x = np.log(x)
+    seg = np.searchsorted(knots, x, side="left")  # 0 → below first knot
+    seg = np.clip(seg, 0, len(knots) - 1)
+    anchor = np.where(seg == 0, 0, seg - 1)
+    log_g = log_u[anchor] + slopes[seg] * (log_x - log_knots[anchor])
+    return np.where(x > 0, np.exp(np.minimum(log_g, 0.0)), 0.0)
+
+
 def shaper_derivatives(
     knots: NDArray[np.float64], slopes: NDArray[np.float64], x: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -245,19 +263,7 @@ class ShaperCurve:
     table_size: int = 4096
 
     def _g(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        knots = np.asarray(self.knots)
-        slopes = np.asarray(self.slopes)
-        log_knots = np.log(knots)
-        # log g at each knot, anchored at g(1) = 1
-        seg_len = np.diff(log_knots)
-        log_u = np.concatenate([-np.cumsum((slopes[1:] * seg_len)[::-1])[::-1], [0.0]])
-        with np.errstate(divide="ignore"):
-            log_x = np.log(x)
-        seg = np.searchsorted(knots, x, side="left")  # 0 → below first knot
-        seg = np.clip(seg, 0, len(knots) - 1)
-        anchor = np.where(seg == 0, 0, seg - 1)
-        log_g = log_u[anchor] + slopes[seg] * (log_x - log_knots[anchor])
-        return np.where(x > 0, np.exp(np.minimum(log_g, 0.0)), 0.0)
+        return shaper_drive(np.asarray(self.knots), np.asarray(self.slopes), x)
 
     def evaluate(self, x: ArrayLike) -> NDArray[np.float64]:
         x = _clip_unit(x)
@@ -269,7 +275,7 @@ class ShaperCurve:
         from profiles.icc.curves import TabulatedCurve
 
         grid = np.linspace(0.0, 1.0, self.table_size)
-        return TabulatedCurve(tuple(float(v) for v in self.evaluate(grid)))
+        return TabulatedCurve(self.evaluate(grid))
 
     def describe(self) -> str:
         mid = float(np.log(self._g(np.array([0.5]))[0]) / np.log(0.5))

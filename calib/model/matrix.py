@@ -11,9 +11,12 @@ rather than raw XYZ.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import hashlib
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -49,6 +52,7 @@ __all__ = [
     "fit_matrix_shaper",
     "interaction_terms",
     "reference_white",
+    "remembered_fits",
 ]
 
 MAX_BLACK_SHARE = 0.2
@@ -260,7 +264,7 @@ def _solve(
     else:
         message = f"{method}: the fit did not converge ({result.message})"
     if not result.success:
-        warnings.warn(message, FitWarning, stacklevel=4)
+        warnings.warn(message, FitWarning, stacklevel=5)
         notes.append(message)
     if not np.all(np.isfinite(result.x)):
         raise CalibError(f"{method}: the fit produced non-finite parameters")
@@ -396,6 +400,36 @@ def _objective(
     return _Objective(family, RGB, white_n, Lab_measured, K), XYZ_n, Y_w
 
 
+_FitResult = tuple[MatrixDisplayModel, NDArray[np.float64]]
+#: The fits :func:`remembered_fits` keeps: key → (result, the warnings it gave).
+_REMEMBERED: contextvars.ContextVar[
+    dict[bytes, tuple[_FitResult, tuple[warnings.WarningMessage, ...]]] | None
+] = contextvars.ContextVar("remembered_fits", default=None)
+
+
+@contextlib.contextmanager
+def remembered_fits() -> Iterator[None]:
+    """Within this context a matrix fit to the same readings, white and start is made once.
+
+    ``auto`` fits the ``lut``'s base on an additive display with the very fit of the
+    ``matrix-shaper`` candidate (and the ``lut-para``'s with the ``matrix-para``'s), fold
+    by fold; the second is then the first's result, its warnings given again.
+    """
+    token = _REMEMBERED.set({})
+    try:
+        yield
+    finally:
+        _REMEMBERED.reset(token)
+
+
+def _fit_key(family: Family, K: int, *arrays: ArrayLike | None) -> bytes:
+    digest = hashlib.blake2b(repr((family.method, family.size, family.settings, K)).encode())
+    for array in arrays:
+        digest.update(b"-" if array is None else np.ascontiguousarray(array, float).tobytes())
+        digest.update(b"|" if array is None else repr(np.shape(array)).encode())
+    return digest.digest()
+
+
 def _fit(
     family: Family,
     RGB: ArrayLike,
@@ -404,7 +438,47 @@ def _fit(
     *,
     interactions: bool = False,
     initial_parameters: ArrayLike | None = None,
-) -> tuple[MatrixDisplayModel, NDArray[np.float64]]:
+) -> _FitResult:
+    """Fit ``family`` (:func:`_fit_once`), or within :func:`remembered_fits` give it again."""
+    remembered = _REMEMBERED.get()
+    if remembered is None:
+        return _fit_once(
+            family,
+            RGB,
+            XYZ_cd_m2,
+            white_XYZ_cd_m2,
+            interactions=interactions,
+            initial_parameters=initial_parameters,
+        )
+    K = INTERACTION_TERM_COUNT if interactions else 0
+    key = _fit_key(family, K, RGB, XYZ_cd_m2, white_XYZ_cd_m2, initial_parameters)
+    if key not in remembered:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = _fit_once(
+                family,
+                RGB,
+                XYZ_cd_m2,
+                white_XYZ_cd_m2,
+                interactions=interactions,
+                initial_parameters=initial_parameters,
+            )
+        remembered[key] = (result, tuple(caught))
+    result, given = remembered[key]
+    for record in given:
+        warnings.warn_explicit(record.message, record.category, record.filename, record.lineno)
+    return result
+
+
+def _fit_once(
+    family: Family,
+    RGB: ArrayLike,
+    XYZ_cd_m2: ArrayLike,
+    white_XYZ_cd_m2: ArrayLike | None,
+    *,
+    interactions: bool = False,
+    initial_parameters: ArrayLike | None = None,
+) -> _FitResult:
     """Fit ``family``; with ``interactions`` also a 3×4 matrix on :func:`interaction_terms`.
 
     ``initial_parameters`` (an earlier fit's :attr:`MatrixDisplayModel.fit_parameters`,

@@ -22,6 +22,7 @@ from calib.model.curves import (
     linear_toe_derivatives,
     linear_toe_drive,
     shaper_derivatives,
+    shaper_drive,
     shaper_knots,
 )
 
@@ -67,6 +68,8 @@ class Family:
     #: The penalty's derivative by the curve parameters (rows, size); None: finite
     #: differences.
     penalty_derivative: Callable[[Vector], Vector] | None = None
+    #: What else tells two families of one name apart (the shaper's knots, smoothness).
+    settings: tuple[float, ...] = ()
 
 
 def gamma_family() -> Family:
@@ -256,11 +259,14 @@ def shaper_family(knot_count: int, smoothness: float) -> Family:
     knots = shaper_knots(knot_count)
     K = knot_count
 
+    knot_array = np.asarray(knots)
+
     def drive(RGB: Vector, c: Vector, p: Vector) -> Vector:
         out = np.empty_like(RGB)
         for i in range(3):
-            curve = ShaperCurve(knots, tuple(p[i * K : (i + 1) * K]), 0.0)
-            out[:, i] = curve._g(np.clip(RGB[:, i], 0.0, 1.0))
+            out[:, i] = shaper_drive(
+                knot_array, p[i * K : (i + 1) * K], np.clip(RGB[:, i], 0.0, 1.0)
+            )
         return c + (1.0 - c) * out
 
     def curves(c: Vector, p: Vector) -> tuple[ToneCurve, ...]:
@@ -272,8 +278,6 @@ def shaper_family(knot_count: int, smoothness: float) -> Family:
     def penalty(p: Vector) -> Vector:
         slopes = p.reshape(3, K)
         return smoothness * np.diff(slopes, axis=1).ravel()
-
-    knot_array = np.asarray(knots)
 
     def derivatives(RGB: Vector, p: Vector) -> tuple[Vector, Vector]:
         g = np.empty_like(RGB)
@@ -302,4 +306,5 @@ def shaper_family(knot_count: int, smoothness: float) -> Family:
         penalty,
         derivatives=derivatives,
         penalty_derivative=penalty_derivative,
+        settings=(float(knot_count), float(smoothness)),
     )

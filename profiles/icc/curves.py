@@ -206,7 +206,7 @@ class TabulatedCurve:
             if not (math.isfinite(gamma) and 0.0 <= gamma <= 255.0 + 255.0 / 256.0):
                 raise ValueError(f"curv gamma must be in [0, 255.996], got {gamma}")
             gamma = math.floor(gamma * 256.0 + 0.5) / 256.0
-        object.__setattr__(self, "values", tuple(float(v) for v in table))
+        object.__setattr__(self, "values", tuple(table.tolist()))
         object.__setattr__(self, "gamma", gamma)
         table.setflags(write=False)
         object.__setattr__(self, "_table", table)

@@ -1,4 +1,5 @@
-"""The matrix fits' analytic Jacobians against finite differences; folds started from the full fit.
+"""What makes ``auto`` fast keeps its results: the matrix fits' analytic Jacobians against
+finite differences, folds started from the fit to every patch, fits made once.
 
 Each family's Jacobian (the chain through CIELAB, M, the black shares, the curve
 parameters, the interaction terms and the priors) is compared with central differences of
@@ -13,8 +14,9 @@ import warnings
 import numpy as np
 import pytest
 
-from calib.model import fit_display_model
-from calib.model.matrix import _fit, _objective, _start
+from calib.errors import FitWarning
+from calib.model import fit_display_model, matrix
+from calib.model.matrix import _fit, _objective, _start, fit_matrix_gog, remembered_fits
 from calib.model.matrix_families import (
     gamma_family,
     gog_family,
@@ -24,7 +26,7 @@ from calib.model.matrix_families import (
     tangent_toe_derivatives,
 )
 from calib.patches import make_patch_set
-from calib.verify import anchor_mask, cross_validate, model_delta_E
+from calib.verify import anchor_mask, cross_validate, model_delta_E, select_model
 from drivers.sim import SimulatedDisplay
 
 FAMILIES = {
@@ -151,3 +153,45 @@ def test_cross_validation_given_the_full_fit_matches_the_one_it_makes():
     made = cross_validate(RGB, XYZ, method="matrix-gog")
     np.testing.assert_array_equal(given, made)
     assert len(made) == int(np.sum(~anchor_mask(RGB))) and np.all(np.isfinite(made))
+
+
+def test_remembered_fits_fit_once_and_warn_again(monkeypatch):
+    calls = []
+    real = matrix._fit_once
+
+    def counting(*args, **kwargs):
+        calls.append(args[0].method)
+        warnings.warn("the fit did not converge", FitWarning, stacklevel=2)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(matrix, "_fit_once", counting)
+    RGB, XYZ = readings("ips")
+    with remembered_fits():
+        with pytest.warns(FitWarning, match="did not converge"):
+            first = fit_matrix_gog(RGB, XYZ)
+        with pytest.warns(FitWarning, match="did not converge"):
+            again = fit_matrix_gog(RGB, XYZ)
+        with pytest.warns(FitWarning):
+            other = fit_matrix_gog(RGB, XYZ * 1.01)
+    assert again is first and other is not first and len(calls) == 2
+    with pytest.warns(FitWarning):
+        outside = fit_matrix_gog(RGB, XYZ)
+    assert outside is not first and len(calls) == 3
+
+
+def test_auto_fits_the_lut_base_of_an_additive_display_with_matrix_shapers_fits(monkeypatch):
+    calls = []
+    real = matrix._fit_once
+
+    def counting(*args, **kwargs):
+        calls.append(args[0].method)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(matrix, "_fit_once", counting)
+    RGB, XYZ = readings("ips")  # additive: the lut's base is a matrix-shaper
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        choice = select_model(RGB, XYZ, candidates=("matrix-shaper", "lut"))
+    assert calls == ["matrix-shaper"] * 6  # the fit to every patch and 5 folds, once each
+    assert set(choice.fits) == {"matrix-shaper", "lut"}
+    assert getattr(choice.fits["lut"], "shaper", None) is choice.fits["matrix-shaper"]

@@ -147,16 +147,15 @@ def fit_correction(
     def shrink(smoothing: float) -> NDArray[np.float64]:
         return s2 / (s2 + count * smoothing)
 
+    # Every candidate weight at once: the shrinkage factors (r, weights), the leverages
+    # (N, weights, the same for the three components) and each component's fits.
+    shrinks = s2[:, None] / (s2[:, None] + count * SMOOTHING_WEIGHTS[None, :])
+    leverage = np.minimum(share[:, None] ** 2 * (U2 @ shrinks)[group], 1.0 - 1e-9)
     chosen = []
     for component in range(3):
-        scores = []
-        for smoothing in SMOOTHING_WEIGHTS:
-            f = shrink(smoothing)
-            fitted = share * (U @ (f * projected[:, component]))[group]
-            leverage = np.minimum(share**2 * (U2 @ f)[group], 1.0 - 1e-9)
-            held_out = (target[:, component] - fitted) / (1.0 - leverage)
-            scores.append(float(np.mean(held_out**2)))
-        chosen.append(int(np.argmin(scores)))
+        fitted = share[:, None] * (U @ (shrinks * projected[:, component, None]))[group]
+        held_out = (target[:, component, None] - fitted) / (1.0 - leverage)
+        chosen.append(int(np.argmin(np.mean(held_out**2, axis=0))))
 
     def solve(component: int, choice: int) -> NDArray[np.float64]:
         coefficients = projected[:, component] / (s2 + count * SMOOTHING_WEIGHTS[choice])
