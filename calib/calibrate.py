@@ -332,6 +332,8 @@ def _measure_adaptive(
             model=specs.fit.model,
             order_patches=runner.settle_model is not None,
             journal_name=str(specs.journal.path),
+            # a calibrating run measures its plan through curves the latency did not see
+            settled=() if specs.calibration.active else timing.settled_readings,
         )
     return Measurements(
         plan=Plan(plan_spec, result.RGB, result.roles),

@@ -264,4 +264,5 @@ def measure_timing(spec: DeviceSpec, devices: Devices) -> Timing:
         settle_model=SettleModel.from_dict(model.as_dict()),
         reading_time_s=result.reading_time_s,
         latency_readings=result.readings,
+        settled_readings=result.settled_readings(model),
     )

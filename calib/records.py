@@ -20,6 +20,7 @@ if TYPE_CHECKING:  # annotations only: the command line imports this before nump
     from calib.model.base import DisplayModel
     from calib.patches import Plan
     from calib.specs import FitSpec
+    from calib.timing.latency import SettledReading
     from calib.timing.settle import SettleModel
     from profiles.icc.profile import ICCProfile
 
@@ -47,6 +48,8 @@ class Timing:
     reading_time_s: float | None = None
     #: Readings the latency measurement took (0 when none was made in this run).
     latency_readings: int = 0
+    #: Its readings of its grey patches once settled (an adaptive plan takes them as its own).
+    settled_readings: tuple[SettledReading, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -6,13 +6,20 @@ the rest are measured, and the choices come out the same because they depend onl
 readings. A reading far from the current fit is journalled as ``<id>-suspect`` when it
 arrives, then the patch is read again after the longest settle wait, and the re-read is
 kept under ``<id>``.
+
+The latency measurement at the start of a run reads white and the ½ grey, the start set's
+first patches and its repeats, after the settle wait the runner would wait for them
+(:meth:`calib.timing.latency.LatencyResult.settled_readings`): a fitting patch of that RGB
+takes one of them instead of a new reading, journalled under its sample id like any other,
+so a resumed run finds it there.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +29,9 @@ from calib.adaptive.check import ReadingCheck
 from calib.adaptive.spec import AdaptiveResult, AdaptiveSpec
 from calib.errors import CalibError
 from calib.sequence import MeasuredPatch, Runner
+
+if TYPE_CHECKING:
+    from calib.timing.latency import SettledReading
 
 __all__ = ["SUSPECT_SUFFIX", "AdaptiveRecorder", "replay_adaptive", "run_adaptive"]
 
@@ -45,6 +55,10 @@ class AdaptiveRecorder:
     measured: int = 0
     from_journal: int = 0
     rereads: int = 0
+    #: Settled readings of the latency measurement not used yet, in the order to use them.
+    reusable: list[SettledReading] = field(default_factory=list)
+    #: Fitting patches that took a reading of the latency measurement.
+    reused: int = 0
 
     def __call__(self, RGB: NDArray[np.float64], role: str) -> NDArray[np.float64]:
         from calib.timing.order import order_for_settling
@@ -58,10 +72,12 @@ class AdaptiveRecorder:
         else:
             order = np.arange(len(RGB))
         for i in order:
-            XYZ[i] = self._one(ids[i], RGB[i])
+            XYZ[i] = self._one(ids[i], RGB[i], reuse=role == "fit")
         return XYZ
 
-    def _one(self, sample_id: str, RGB: NDArray[np.float64]) -> NDArray[np.float64]:
+    def _one(
+        self, sample_id: str, RGB: NDArray[np.float64], *, reuse: bool = False
+    ) -> NDArray[np.float64]:
         if sample_id in self.done:
             kept = self.done[sample_id]
             if not np.allclose(kept.RGB, RGB, atol=1e-4):
@@ -72,6 +88,12 @@ class AdaptiveRecorder:
             self.from_journal += 1
             self.runner.guess.note(RGB, kept.reading.XYZ_cd_m2[1])
             return np.asarray(kept.reading.XYZ_cd_m2, dtype=np.float64)
+        taken = self._reusable(RGB) if reuse else None
+        if taken is not None:
+            self.record(sample_id, RGB, taken.XYZ_cd_m2)
+            self.runner.guess.note(RGB, taken.XYZ_cd_m2[1])
+            self.reused += 1
+            return np.asarray(taken.XYZ_cd_m2, dtype=np.float64)
         patch = self.runner.measure_one(self.count, sample_id, RGB)
         XYZ = np.asarray(patch.reading.XYZ_cd_m2, dtype=np.float64)
         if self.check.is_suspect(RGB, XYZ):
@@ -92,6 +114,26 @@ class AdaptiveRecorder:
         self.measured += 1
         return XYZ
 
+    def _reusable(self, RGB: NDArray[np.float64]) -> SettledReading | None:
+        """Take the next unused settled reading of exactly this patch, if there is one."""
+        for index, candidate in enumerate(self.reusable):
+            if np.array_equal(np.asarray(candidate.RGB, dtype=np.float64), RGB):
+                return self.reusable.pop(index)
+        return None
+
+
+def reuse_order(readings: Sequence[SettledReading]) -> list[SettledReading]:
+    """Return the settled readings in the order to use them: of each patch the latest (the
+    most settled) first, then the earliest (the farthest in time from it, so that a patch
+    read twice is read on two switches where there were two), then the rest."""
+    by_patch: dict[tuple[float, float, float], list[SettledReading]] = {}
+    for reading in readings:
+        by_patch.setdefault(reading.RGB, []).append(reading)
+    out = []
+    for group in by_patch.values():
+        out.extend([group[-1], *group[:-1]])
+    return out
+
 
 def run_adaptive(
     spec: AdaptiveSpec,
@@ -102,8 +144,14 @@ def run_adaptive(
     model: str,
     order_patches: bool,
     journal_name: str,
+    settled: Sequence[SettledReading] = (),
 ) -> tuple[AdaptiveResult, AdaptiveRecorder]:
-    """Run :func:`calib.adaptive.measure_adaptively` on the runner's devices."""
+    """Run :func:`calib.adaptive.measure_adaptively` on the runner's devices.
+
+    ``settled`` are the latency measurement's settled readings, taken for fitting patches
+    of the same RGB (see the module notes); give none when the plan is measured through
+    a calibration they were not.
+    """
     check = ReadingCheck()
     recorder = AdaptiveRecorder(
         runner=runner,
@@ -112,6 +160,7 @@ def run_adaptive(
         check=check,
         order_patches=order_patches,
         journal_name=journal_name,
+        reusable=reuse_order(settled),
     )
     start_s = runner.clock.monotonic()
     result = measure_adaptively(
@@ -122,6 +171,7 @@ def run_adaptive(
         model=model,
     )
     result.rereads = recorder.rereads
+    result.reused_from_latency = recorder.reused
     return result, recorder
 
 

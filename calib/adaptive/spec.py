@@ -161,6 +161,8 @@ class AdaptiveResult:
     rereads: int = 0
     notes: list[str] = field(default_factory=list)
     repeatability: Repeatability | None = None
+    #: Fitting patches that took a settled reading of the latency measurement.
+    reused_from_latency: int = 0
 
     def summary(self) -> dict[str, object]:
         """Return a JSON-ready account of the run for the report."""
@@ -172,6 +174,7 @@ class AdaptiveResult:
             "additive": self.additive,
             "candidates": list(self.candidates),
             "rereads": self.rereads,
+            "reused_from_latency": self.reused_from_latency,
             "repeatability": None if self.repeatability is None else self.repeatability.as_dict(),
             "rounds": [
                 {

@@ -14,6 +14,15 @@ times it finds, for each switch,
   within tolerance, the light is at its end: this is an upper bound, at most one reading
   long, and the runner then waits that long after each patch.
 
+It starts at dark, then rises, falls, … until ``cycles`` rises and falls can be trusted:
+the first rise only when the start read the level the first fall ends at (so no earlier
+patch was still in the pipeline during it) and it settled promptly (a noisy meter's noise
+is known loosely that early), no switch whose light first moved the other way. On a
+display that settles within a reading that is 11-12 readings (20 before, with a priming
+rise and fall of which nothing was used); each reading keeps its XYZ, and the settled
+readings of the two patches serve the adaptive plan as readings of them
+(:meth:`LatencyResult.settled_readings`).
+
 The result's :attr:`LatencyResult.settle_time_s` is the longest settle time of all
 switches, with a margin added (10 % and one 50 Hz frame). The meter's own timing
 (integration, averaging at low light) is part of what is measured, as it is of every
@@ -36,12 +45,32 @@ __all__ = [
     "LatencyError",
     "LatencyResult",
     "LatencySample",
+    "SettledReading",
     "Transition",
     "format_latency",
     "measure_latency",
 ]
 
 log = logging.getLogger(__name__)
+
+#: Cycles measured beyond ``cycles`` at most, in place of ones an earlier patch disturbed.
+_EXTRA_CYCLES = 2
+
+
+@dataclass(frozen=True)
+class SettledReading:
+    """A reading of the latency measurement taken once its patch had settled.
+
+    Attributes
+    ----------
+    RGB
+        The grey patch shown, normalised.
+    XYZ_cd_m2
+        The reading, cd/m².
+    """
+
+    RGB: tuple[float, float, float]
+    XYZ_cd_m2: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -63,7 +92,13 @@ class LatencyResult:
     tolerance
         Settled means within this fraction of the step from the final level.
     transitions
-        Every switch measured.
+        The switches measured and trusted, rises and falls in turn.
+    readings
+        Readings the measurement took, those of the switches set aside included.
+    set_aside
+        Switches not trusted: the first rise when the start did not read the dark level
+        (an earlier patch may have arrived during it), any whose light first moved the
+        other way.
     """
 
     update_delay_s: float
@@ -80,10 +115,28 @@ class LatencyResult:
     fall_time_constant_s: float = 0.0
     margin_s: float = 0.02
     readings: int = 0
+    set_aside: tuple[Transition, ...] = ()
 
     def as_dict(self) -> dict[str, object]:
         """Return a JSON-ready dict (the samples included)."""
         return asdict(self)
+
+    def settled_readings(self, model: SettleModel | None = None) -> tuple[SettledReading, ...]:
+        """Return the readings of the trusted switches that began after the wait ``model``
+        (:meth:`settle_model` by default) gives for the switch's jump, in the order taken.
+
+        The runner reads a patch after that same wait, so each is as good a reading of its
+        grey as the plan would take. Switches set aside are left out.
+        """
+        model = self.settle_model() if model is None else model
+        out = []
+        for transition in self.transitions:
+            wait_s = model.wait_s(transition.from_Y_cd_m2, transition.to_Y_cd_m2)
+            level = float(transition.level)
+            for sample in transition.samples:
+                if sample.XYZ_cd_m2 is not None and sample.start_s >= wait_s:
+                    out.append(SettledReading((level, level, level), sample.XYZ_cd_m2))
+        return tuple(out)
 
     def settle_model(self, tolerance: float = 0.002) -> SettleModel:
         """Return the per-jump settle model (:mod:`calib.timing.settle`) fitted to the switches.
@@ -183,8 +236,9 @@ def measure_latency(
             "background": tuple(float(v) for v in background),
         },
     )
-    transitions, dark_Y = _switches(session, dark, bright, cycles, progress)
-    return _result(transitions, dark_Y, session, tolerance, margin, margin_s)
+    transitions, aside = _switches(session, dark, bright, cycles, progress)
+    transitions = [session.resettled(t) for t in transitions]
+    return _result(transitions, aside, session, tolerance, margin, margin_s)
 
 
 def _switches(
@@ -193,43 +247,78 @@ def _switches(
     bright: float,
     cycles: int,
     progress: Callable[[str], None] | None,
-) -> tuple[list[Transition], float]:
-    """Measure the priming switches, then ``cycles`` rises and falls; return those and the
-    dark level."""
-    # A priming rise and fall first: what the display showed before is unknown, and a
-    # change still in the pipeline may arrive during the first switch. Changes arrive in
-    # order, so once the fall to dark has been seen and is stable nothing is pending.
+) -> tuple[list[Transition], list[Transition]]:
+    """Switch dark → bright → dark … until ``cycles`` rises and falls can be trusted; return
+    those and the switches set aside."""
+    # What the display showed before is unknown, and a change still in the pipeline (the
+    # start's dark patch, late) may arrive during the first rise and pass for its change.
+    # Changes arrive in order, so the first rise is trusted only when the start read the
+    # level the first fall ends at: the dark had arrived before the rise was shown. Else it
+    # is set aside, as is any switch whose light first moved the other way (an earlier
+    # patch arriving), and the next of its kind is measured.
     start_Y = session.settle_at(dark)
-    rise = session.switch("rise", bright, start_Y)
-    fall = session.switch("fall", dark, rise.to_Y_cd_m2)
-    dark_Y = fall.to_Y_cd_m2
-    transitions: list[Transition] = []
     levels = {"rise": bright, "fall": dark}
-    old_Y = dark_Y
-    for _cycle in range(cycles):
-        for kind in ("rise", "fall"):
-            transition = session.switch(kind, levels[kind], old_Y)
-            transitions.append(transition)
-            old_Y = transition.to_Y_cd_m2
-            text = (
-                f"{kind}: {transition.from_Y_cd_m2:.4g} → {transition.to_Y_cd_m2:.4g} cd/m², "
-                f"delay {transition.update_delay_s:.3f} s, settled by "
-                f"{transition.settle_time_s:.3f} s"
-            )
-            log.debug("latency %s", text)
-            if progress is not None:
-                progress(text)
-    return transitions, dark_Y
+    kept: list[Transition] = []
+    aside: list[Transition] = []
+    old_Y = start_Y
+    kind = "rise"
+    for count in range(2 * (cycles + _EXTRA_CYCLES)):
+        transition = session.switch(kind, levels[kind], old_Y)
+        _tell(transition, progress)
+        old_Y = transition.to_Y_cd_m2
+        (aside if transition.stale_baseline else kept).append(transition)
+        first_rise = kept[0] if count == 1 and kept and kept[0].kind == "rise" else None
+        if first_rise and not _first_rise_holds(first_rise, start_Y, transition, session):
+            aside.insert(0, kept.pop(0))
+        if all(sum(t.kind == k for t in kept) >= cycles for k in levels):
+            return kept, aside
+        kind = "fall" if kind == "rise" else "rise"
+    raise LatencyError(
+        f"the light moved the wrong way after a patch change in {len(aside)} of "
+        f"{len(aside) + len(kept)} switches: is the light steady (no dimming, no auto "
+        "brightness)?"
+    )
+
+
+def _first_rise_holds(
+    rise: Transition, start_Y: float, fall: Transition, session: SwitchSession
+) -> bool:
+    """Whether the first rise can be trusted, now that the fall after it is measured.
+
+    The start must have read the level the fall settled at (as closely as it settled), so
+    the dark had arrived before the rise was shown; and the rise must have settled
+    promptly: its stability was judged on the noise of the start's few readings alone,
+    and a long wait for it (a noisy meter) gives a settle time set by a late outlier.
+    """
+    if fall.stale_baseline:
+        return False
+    step = abs(fall.from_Y_cd_m2 - fall.to_Y_cd_m2)
+    allowed = max(session.tolerance * step, 4.0 * session.sigma_cd_m2(fall.to_Y_cd_m2))
+    prompt = len(rise.samples) <= 2 * session.stable_readings
+    return prompt and abs(start_Y - fall.to_Y_cd_m2) <= allowed
+
+
+def _tell(transition: Transition, progress: Callable[[str], None] | None) -> None:
+    text = (
+        f"{transition.kind}: {transition.from_Y_cd_m2:.4g} → {transition.to_Y_cd_m2:.4g} "
+        f"cd/m², delay {transition.update_delay_s:.3f} s, settled by "
+        f"{transition.settle_time_s:.3f} s"
+        + (" (set aside: the light first moved the other way)" if transition.stale_baseline else "")
+    )
+    log.debug("latency %s", text)
+    if progress is not None:
+        progress(text)
 
 
 def _result(
     transitions: list[Transition],
-    dark_Y: float,
+    aside: list[Transition],
     session: SwitchSession,
     tolerance: float,
     margin: float,
     margin_s: float,
 ) -> LatencyResult:
+    dark_Y = next(t.to_Y_cd_m2 for t in transitions if t.kind == "fall")
     bright_Y = max(t.to_Y_cd_m2 for t in transitions if t.kind == "rise")
     rise_s = max(t.response_time_s for t in transitions if t.kind == "rise")
     fall_s = max(t.response_time_s for t in transitions if t.kind == "fall")
@@ -251,6 +340,7 @@ def _result(
         fall_time_constant_s=fall_tau_s,
         margin_s=margin_s,
         readings=session.readings,
+        set_aside=tuple(aside),
     )
 
 

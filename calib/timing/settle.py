@@ -129,17 +129,39 @@ def fit_response(
     max_tau_s = max(float(max_tau_s), 1e-4)
     max_delay_s = max(float(max_delay_s), 0.0)
     taus = np.concatenate([[0.0], np.geomspace(1e-4, max_tau_s, 120)])
-    delays = np.linspace(0.0, max_delay_s, 241)
-    chi2 = np.empty((len(taus), len(delays)))
-    for i, tau in enumerate(taus):
+
+    def chi2_of(tau: float, delays: NDArray[np.float64]) -> NDArray[np.float64]:
         model = old + (new - old) * mean_step_response(start, end, delays[:, None], tau)
-        chi2[i] = np.sum(((model - Y) / sigma) ** 2, axis=1)
+        return np.sum(((model - Y) / sigma) ** 2, axis=1)
+
+    # A coarse grid of delays for each time constant, then a fine one around its best: the
+    # readings allow a narrow valley of (delay, τ) (a later change with a faster response
+    # reads alike), narrower than a long delay's coarse step (1/240 of it), which would
+    # otherwise set the bounds.
+    coarse = np.linspace(0.0, max_delay_s, 241)
+    step_s = float(coarse[1] - coarse[0]) if max_delay_s > 0 else 0.0
+    offsets = np.linspace(-step_s, step_s, 81)
+    tau_of, delay_of, chi2_at = [], [], []
+    for tau in taus:
+        chi2 = chi2_of(tau, coarse)
+        fine = np.clip(coarse[int(np.argmin(chi2))] + offsets, 0.0, max_delay_s)
+        delays = np.concatenate([coarse, fine])
+        chi2_at.append(np.concatenate([chi2, chi2_of(tau, fine)]))
+        delay_of.append(delays)
+        tau_of.append(np.full(len(delays), tau))
+    chi2_all = np.concatenate(chi2_at)
+    allowed = chi2_all <= _allowed_chi2(chi2_all, len(Y))
+    return float(np.concatenate(delay_of)[allowed].max()), float(
+        np.concatenate(tau_of)[allowed].max()
+    )
+
+
+def _allowed_chi2(chi2: NDArray[np.float64], readings: int) -> float:
+    """The largest χ² allowed: 9 over the best (scaled up when the best fit is worse than
+    the noise explains)."""
     best = float(chi2.min())
-    dof = max(len(Y) - 2, 1)
-    scale = max(best / dof, 1.0)
-    allowed = chi2 <= best + 9.0 * scale
-    tau_index, delay_index = np.nonzero(allowed)
-    return float(delays[delay_index].max()), float(taus[tau_index].max())
+    scale = max(best / max(readings - 2, 1), 1.0)
+    return best + 9.0 * scale
 
 
 @dataclass(frozen=True)

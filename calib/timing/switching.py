@@ -7,6 +7,7 @@ and settled; each :class:`Transition` keeps its readings' times, the step's chan
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -38,11 +39,14 @@ class LatencySample:
         moment :meth:`show` returned, s.
     Y_cd_m2
         Its luminance, cd/m².
+    XYZ_cd_m2
+        The whole reading, cd/m² (a settled one serves as a reading of its patch).
     """
 
     start_s: float
     end_s: float
     Y_cd_m2: float
+    XYZ_cd_m2: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,11 @@ class Transition:
         Show to the light being within tolerance of its final level (an upper bound), s.
     samples
         The readings taken.
+    level
+        The grey level shown, normalised.
+    stale_baseline
+        Whether the light first moved the other way (an earlier patch still arriving):
+        the switch's timing is then not to be trusted.
     """
 
     kind: str
@@ -69,6 +78,8 @@ class Transition:
     update_delay_s: float
     settle_time_s: float
     samples: tuple[LatencySample, ...]
+    level: float = float("nan")
+    stale_baseline: bool = False
 
     @property
     def response_time_s(self) -> float:
@@ -110,20 +121,22 @@ class SwitchSession:
         reading = self.meter.measure()
         self.readings += 1
         end = self.clock.monotonic()
-        Y = float(reading.XYZ_cd_m2[1])
-        if not math.isfinite(Y):
+        XYZ = tuple(float(v) for v in reading.XYZ_cd_m2)
+        if len(XYZ) != 3 or not all(math.isfinite(v) for v in XYZ):
             raise LatencyError(f"the meter returned a non-finite reading {reading.XYZ_cd_m2}")
-        return LatencySample(start - origin_s, end - origin_s, Y)
+        return LatencySample(start - origin_s, end - origin_s, XYZ[1], (XYZ[0], XYZ[1], XYZ[2]))
 
-    def settle_at(self, level: float) -> float:
-        """Show ``level``, read until stable; return its luminance."""
+    def settle_at(self, level: float, readings: int | None = None) -> float:
+        """Show ``level``, read until ``readings`` in a row agree (``stable_readings`` by
+        default); return its luminance."""
+        count = self.stable_readings if readings is None else readings
         origin = self.show(level)
         values: list[float] = []
         while True:
             sample = self.read(origin)
             values.append(sample.Y_cd_m2)
-            last = values[-self.stable_readings :]
-            if len(last) == self.stable_readings:
+            last = values[-count:]
+            if len(last) == count:
                 level_Y = float(np.median(last))
                 # Only a starting point (the priming switches follow): lenient, with a
                 # floor for the noise of dark readings.
@@ -167,6 +180,7 @@ class SwitchSession:
         sign = 1.0 if kind == "rise" else -1.0
         samples: list[LatencySample] = []
         changed: int | None = None
+        stale = False
         while True:
             sample = self.read(origin)
             samples.append(sample)
@@ -175,6 +189,7 @@ class SwitchSession:
                     changed = len(samples) - 1
                 elif sign * (old_Y - sample.Y_cd_m2) > threshold:
                     old_Y = sample.Y_cd_m2  # the baseline was stale
+                    stale = True
                     threshold = max(6.0 * self.sigma_cd_m2(old_Y), 0.03 * abs(old_Y), 1e-3)
             if changed is not None:
                 after = [s.Y_cd_m2 for s in samples[changed + 1 :]][-self.stable_readings :]
@@ -203,9 +218,24 @@ class SwitchSession:
             )
         self.note_noise(after)
         delay = _step_time(samples, old_Y, new_Y)
+        transition = Transition(
+            kind, float(old_Y), new_Y, delay, 0.0, tuple(samples), float(level), stale
+        )
+        return self.resettled(transition)
+
+    def resettled(self, transition: Transition) -> Transition:
+        """Return ``transition`` with its settle time found again on the noise known now.
+
+        A noisy meter's noise is known only loosely from the first switch's readings; later
+        switches add to the estimate, and a settle time judged on it is the better one.
+        """
+        old_Y, new_Y = transition.from_Y_cd_m2, transition.to_Y_cd_m2
+        step = abs(new_Y - old_Y)
         tolerance = max(self.tolerance, 3.0 * self.sigma_cd_m2(new_Y) / step)
-        settle = _settle_time(samples, old_Y, new_Y, delay, tolerance)
-        return Transition(kind, float(old_Y), new_Y, delay, settle, tuple(samples))
+        settle = _settle_time(
+            transition.samples, old_Y, new_Y, transition.update_delay_s, tolerance
+        )
+        return dataclasses.replace(transition, settle_time_s=settle)
 
 
 def _fractions(samples: Sequence[LatencySample], old_Y: float, new_Y: float) -> NDArray:

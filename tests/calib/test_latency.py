@@ -68,6 +68,61 @@ def test_a_change_still_in_the_pipeline_is_not_taken_for_the_baseline() -> None:
     result = measure_latency(generator, meter, display.clock)
     assert result.dark_Y_cd_m2 == pytest.approx(display.XYZ_cd_m2((0.5,) * 3)[1], rel=0.02)
     assert 3.0 <= result.update_delay_s < 3.1
+    # the start read the white still arriving, so the first rise is set aside and another
+    # measured after the fall
+    assert [t.kind for t in result.set_aside] == ["rise"]
+    assert [t.kind for t in result.transitions] == ["fall", "rise"]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_clean_start_trusts_the_first_rise_and_takes_a_dozen_readings(seed: int) -> None:
+    display, meter, generator = make_simulation("ips", seed=seed)
+    result = measure_latency(generator, meter, display.clock)
+    assert [t.kind for t in result.transitions] == ["rise", "fall"]
+    assert result.set_aside == ()
+    # the start (its first reading straddles the change from black, so 4), then a rise
+    # and a fall of 4 each: the change, three that agree (20 before, with a priming pair)
+    assert result.readings == meter.measurement_count == 12
+
+
+@pytest.mark.parametrize("delay_s", [1.0, 2.0, 3.0, 5.0])
+def test_a_long_delay_still_bounds_the_time_constants_from_above(delay_s: float) -> None:
+    # the delay grid's step grows with the delay; the readings allow a valley of (delay,
+    # time constant) far narrower than it (0.22 of the rise's constant at 5 s before)
+    for seed in (0, 1):
+        display, meter, generator = make_simulation("ips", seed=seed, pipeline_delay_s=delay_s)
+        model = measure_latency(generator, meter, display.clock).settle_model()
+        assert model.rise_time_constant_s >= display.rise_time_constant_s
+        assert model.fall_time_constant_s >= display.fall_time_constant_s
+        assert delay_s <= model.update_delay_s < delay_s + 0.1
+
+
+@pytest.mark.parametrize(
+    ("preset", "options", "each"),
+    [("ips", {}, 2), ("wide", {}, 2), ("woled", {}, 2), ("ips", {"response_time_s": 0.3}, 0)],
+)
+def test_settled_readings_read_their_patches_as_the_runner_would(preset, options, each) -> None:
+    display, meter, generator = make_simulation(preset, seed=1, **options)
+    result = measure_latency(generator, meter, display.clock)
+    model = result.settle_model()
+    settled = result.settled_readings(model)
+    patches = [r.RGB for r in settled]
+    # a slow panel's switches are stable (to 1 %) long before the runner's wait (0.2 %)
+    assert patches.count((1.0, 1.0, 1.0)) >= each and patches.count((0.5, 0.5, 0.5)) >= each
+    assert set(patches) <= {(1.0, 1.0, 1.0), (0.5, 0.5, 0.5)}
+    for reading in settled:
+        truth = display.XYZ_cd_m2(np.array(reading.RGB))
+        # the meter's noise is 0.2 % a component: 1 % is five of it
+        assert np.allclose(reading.XYZ_cd_m2, truth, rtol=0.01), (reading, truth)
+    # each began after the wait the runner would wait for its switch's jump
+    starts = {
+        (t.level, s.start_s): model.wait_s(t.from_Y_cd_m2, t.to_Y_cd_m2)
+        for t in result.transitions
+        for s in t.samples
+        if s.XYZ_cd_m2 in [r.XYZ_cd_m2 for r in settled]
+    }
+    assert len(starts) == len(settled)
+    assert all(start >= wait for (_, start), wait in starts.items())
 
 
 class Elsewhere:
