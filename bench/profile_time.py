@@ -86,6 +86,7 @@ def measured_ti3(folder: Path, display: str) -> Path:
 def commands(ti3: Path, out: Path, baseline: Path | None) -> dict[str, tuple[list[str], Path]]:
     """Each command of a round by label, with the tree whose code it runs."""
     calib = [sys.executable, "-m", "calib", "profile", str(ti3), "--json"]
+    calib += ["--description", "profile_time"]  # the same in both trees' profiles
     trees = [("", ROOT)] + ([] if baseline is None else [(" (baseline)", baseline)])
     found: dict[str, tuple[list[str], Path]] = {
         "colprof -qm -as": (
@@ -107,6 +108,21 @@ def commands(ti3: Path, out: Path, baseline: Path | None) -> dict[str, tuple[lis
     return found
 
 
+def _colours_apart(a: bytes, b: bytes) -> float:
+    """Return the largest ΔE2000 between two profiles' colours of 4096 random RGB (LittleCMS)."""
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+    import numpy as np
+
+    from calib.colorimetry import delta_E2000
+    from profiles import lcms
+
+    RGB = np.random.default_rng(0).random((4096, 3))
+    return float(
+        delta_E2000(lcms.transform_RGB_to_Lab(a, RGB), lcms.transform_RGB_to_Lab(b, RGB)).max()
+    )
+
+
 def agreement(stem: str, out: Path, reports: dict[tuple[str, str], str]) -> list[str]:
     """How the last round's profiles of this tree and the baseline's differ."""
     import json
@@ -115,14 +131,18 @@ def agreement(stem: str, out: Path, reports: dict[tuple[str, str], str]) -> list
     for label, name in (("calib auto", "auto"), (f"calib {MATRIX_MODEL}", "matrix")):
         new = json.loads(reports[(stem, label)])
         old = json.loads(reports[(stem, f"{label} (baseline)")])
-        a = (out / f"{stem}-{name}.icc").read_bytes()
-        b = (out / f"{stem}-{name}-baseline.icc").read_bytes()
+        a = bytearray((out / f"{stem}-{name}.icc").read_bytes())
+        b = bytearray((out / f"{stem}-{name}-baseline.icc").read_bytes())
+        for profile in (a, b):  # the header's creation date and profile ID differ anyway
+            profile[24:36] = bytes(12)
+            profile[84:100] = bytes(16)
         differing = sum(x != y for x, y in zip(a, b, strict=False)) + abs(len(a) - len(b))
         lines.append(
             f"  {label}: model {new['model']} (baseline {old['model']}), held-out mean "
             f"{new['heldout_dE2000']['mean']} (baseline {old['heldout_dE2000']['mean']}), "
             f"self-fit mean {new['fit_dE2000']['mean']} (baseline "
-            f"{old['fit_dE2000']['mean']}), {differing} of {len(a)} profile bytes differ"
+            f"{old['fit_dE2000']['mean']}); {differing} of {len(a)} profile bytes differ, "
+            f"colours at most {_colours_apart(bytes(a), bytes(b)):.4f} ΔE2000 apart"
         )
     return lines
 
