@@ -11,6 +11,9 @@ xyY or CIELAB D50; with ``absolute`` the XYZ or xyY is the display's own, in cd/
 colour the display cannot show (the RGB found shows it more than
 :data:`IN_GAMUT_DE2000` off) is flagged; the RGB is then the clipped one, and its colour
 (the nearest the display shows) is given with its ΔE2000 from the colour asked for.
+Where the profile gives exactly the same colour for several codes of a channel around the
+RGB found (a flat stretch of a 16-bit table), the inverse is not unique: the codes that
+show that colour are given (:meth:`ProfileLookup.same_colour_codes`).
 
 The transforms are :class:`calib.verification.expected.ProfileColour`'s (matrix/TRC exact,
 LUT profiles inverted numerically).
@@ -26,7 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from calib.colorimetry import D50_XYZ, delta_E2000
+from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast, delta_E2000
 from calib.errors import CalibError
 from calib.verification.expected import ProfileColour
 from profiles.icc.profile import ICCProfile
@@ -50,6 +53,15 @@ OUTPUT_SPACES = ("XYZ", "xyY", "Lab", "LCh")
 #: inverse of a LUT profile finds in-gamut colours to 0.015 and closer, and ArgyllCMS's
 #: ``xicclu -fif`` clips colours 0.08 ΔE2000 outside.
 IN_GAMUT_DE2000 = 0.05
+#: The PCS white as an array.
+_D50 = np.asarray(D50_XYZ, dtype=np.float64)
+#: The 16-bit codes of a channel on [0, 1].
+CODES_16 = 65535
+#: XYZ (white Y = 1) this close is the same colour, float noise: where a profile's table
+#: rises, a code changes the colour by 1e-9 or more (a code of output over 512 entries).
+_SAME_XYZ = 1e-12
+#: Channel names, in order.
+CHANNELS = ("R", "G", "B")
 #: Device classes a display's lookup accepts: displays, and colour-space profiles (sRGB).
 DISPLAY_CLASSES = ("mntr", "spac")
 
@@ -84,11 +96,8 @@ def check_values(kind: str, values: NDArray[np.float64], scale: float, where: st
 
 
 def _Lab(XYZ_100: NDArray[np.float64]) -> NDArray[np.float64]:
-    """CIELAB D50 of PCS XYZ with the white at Y = 100."""
-    import colour
-
-    white = colour.XYZ_to_xy(np.asarray(D50_XYZ))
-    return np.asarray(colour.XYZ_to_Lab(XYZ_100 / 100.0, white), dtype=np.float64)
+    """CIELAB D50 of PCS XYZ with the white at Y = 100 (colour-science's formula, in numpy)."""
+    return np.asarray(XYZ_to_Lab_fast(np.asarray(XYZ_100) / 100.0, _D50), dtype=np.float64)
 
 
 def colour_in(XYZ_100: ArrayLike) -> dict[str, list[float]]:
@@ -267,7 +276,9 @@ class ProfileLookup:
         """Return the RGB that shows each PCS XYZ (N, 3; Y = 100 at white), flagged.
 
         Each row: ``RGB`` (on [0, 1], clipped), ``in_gamut``, ``shown`` (the colour that
-        RGB gives, relative and absolute) and ``delta_E2000`` between it and the request.
+        RGB gives, relative and absolute), ``delta_E2000`` between it and the request, and
+        ``same_colour_codes`` (:meth:`same_colour_codes`: None where the RGB is the only
+        one to a 16-bit code that shows that colour).
         """
         XYZ_100 = np.asarray(XYZ_100, dtype=np.float64).reshape(-1, 3)
         if len(XYZ_100) == 0:
@@ -277,6 +288,7 @@ class ProfileLookup:
         shown = 100.0 * self.colour.RGB_to_PCS(RGB)
         dE = np.atleast_1d(delta_E2000(_Lab(XYZ_100), _Lab(shown)))
         outside = outside | (dE > IN_GAMUT_DE2000)
+        same = self.same_colour_codes(RGB)
         return [
             {
                 "RGB": rounded(RGB[i]),
@@ -284,9 +296,70 @@ class ProfileLookup:
                 "requested": colour_in(XYZ_100[i]),
                 "shown": {"relative": colour_in(shown[i]), "absolute": self.absolute(shown[i])},
                 "delta_E2000": rounded([dE[i]])[0],
+                "same_colour_codes": same[i],
             }
             for i in range(len(XYZ_100))
         ]
+
+    def same_colour_codes(self, RGB: ArrayLike) -> list[dict[str, list[int]] | None]:
+        """Return, per RGB (N, 3) on [0, 1], the codes around it that show its very colour.
+
+        For each channel whose value can move by a 16-bit code (1/65535) either way with
+        the profile giving the same XYZ (to float noise, :data:`_SAME_XYZ`: a run of
+        equal entries in a 16-bit table), the lowest and highest 16-bit codes of that run,
+        the other channels held: ``{"R": [0, 47]}``. None where every channel's
+        neighbouring codes show other colours, so the RGB is the only one (to a code)
+        that shows it.
+        """
+        RGB = np.clip(np.asarray(RGB, dtype=np.float64).reshape(-1, 3), 0.0, 1.0)
+        XYZ = self.colour.RGB_to_PCS(RGB)
+        rows: list[dict[str, list[int]] | None] = [None] * len(RGB)
+        for channel, name in enumerate(CHANNELS):
+            down = self._same_colour_extent(RGB, XYZ, channel, -1.0)
+            up = self._same_colour_extent(RGB, XYZ, channel, 1.0)
+            code = RGB[:, channel] * CODES_16
+            for i in np.flatnonzero((down > 0) | (up > 0)):
+                entry: dict[str, list[int]] = rows[i] or {}
+                entry[name] = [round(code[i] - down[i]), round(code[i] + up[i])]
+                rows[i] = entry
+        return rows
+
+    def _same_colour_extent(
+        self, RGB: NDArray[np.float64], XYZ: NDArray[np.float64], channel: int, sign: float
+    ) -> NDArray[np.float64]:
+        """Return how many whole codes each RGB's channel moves (``sign``) with XYZ the same.
+
+        One forward pass for all; where a code's move leaves the colour, moves of 2, 4,
+        8 … codes, then bisection between the last move that keeps it and the first
+        that does not (a flat stretch of a monotone table is one run).
+        """
+        room = np.floor((RGB[:, channel] if sign < 0 else 1.0 - RGB[:, channel]) * CODES_16)
+        extent = np.zeros(len(RGB))  # codes known to keep the colour
+        beyond = np.full(len(RGB), np.inf)  # codes known to change it
+
+        def keeps(rows: NDArray[np.intp], codes: NDArray[np.float64]) -> NDArray[np.bool_]:
+            moved = RGB[rows].copy()
+            moved[:, channel] += sign * codes / CODES_16
+            change = np.abs(self.colour.RGB_to_PCS(moved) - XYZ[rows])
+            return np.all(change <= _SAME_XYZ, axis=1)
+
+        rows = np.flatnonzero(room >= 1)
+        step = 1.0
+        while rows.size:
+            codes = np.minimum(step, room[rows])
+            same = keeps(rows, codes)
+            extent[rows[same]] = codes[same]
+            beyond[rows[~same]] = codes[~same]
+            rows = rows[same & (codes < room[rows])]
+            step *= 2.0
+        rows = np.flatnonzero(np.isfinite(beyond) & (beyond - extent > 1))
+        while rows.size:
+            middle = np.floor(0.5 * (extent[rows] + beyond[rows]))
+            same = keeps(rows, middle)
+            extent[rows[same]] = middle[same]
+            beyond[rows[~same]] = middle[~same]
+            rows = rows[beyond[rows] - extent[rows] > 1]
+        return extent
 
 
 def read_lookup(path: str) -> ProfileLookup:

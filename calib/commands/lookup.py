@@ -140,9 +140,19 @@ def _line(result: dict[str, Any], space: str, scale: float) -> str:
     if given["kind"] == "rgb":
         return f"{head} {_colour(result['relative'], space)}{_absolute(result['absolute'])}"
     if result["in_gamut"]:
-        return f"{head} RGB {RGB} (in gamut)"
+        return f"{head} RGB {RGB} (in gamut){_same_colour(result)}"
     shown = result["shown"]
     return (
         f"{head} RGB {RGB} OUT OF GAMUT: shows {_colour(shown['relative'], space)}"
         f"{_absolute(shown['absolute'])}, ΔE2000 {result['delta_E2000']:.2f}"
+        f"{_same_colour(result)}"
     )
+
+
+def _same_colour(result: dict[str, Any]) -> str:
+    """Say which codes show the same colour, where the inverse is not unique."""
+    same = result.get("same_colour_codes")
+    if not same:
+        return ""
+    runs = ", ".join(f"{name} {low}–{high}" for name, (low, high) in same.items())
+    return f"; NOT UNIQUE: 16-bit codes {runs} show this colour too"

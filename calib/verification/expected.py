@@ -50,6 +50,9 @@ _LINEAR_TOLERANCE = 1e-4
 #: Sent values this close to 0 or 1 are sent as 0 or 1 (a 16-bit step is 1.5e-5).
 _SNAP = 2e-5
 
+#: A linear value this close to a flat run of a tone curve is on it (float noise).
+_RUN_NOISE = 1e-12
+
 #: Gauss-Newton steps of the numerical inverse (each a forward pass and a Jacobian).
 _INVERSE_ITERATIONS = 30
 
@@ -118,8 +121,27 @@ def _curve_inverse(curve: Curve) -> Callable[[NDArray[np.float64]], NDArray[np.f
     # a table's own nodes too: between them it is linear, so the inverse is exact there
     x = np.union1d(np.concatenate([[0.0], x]), np.linspace(0.0, 1.0, max(nodes, 2)))
     y = np.maximum.accumulate(curve.evaluate(x))
-    keep = np.concatenate(([True], np.diff(y) > 0))
-    return lambda values: np.interp(np.clip(values, 0.0, 1.0), y[keep], x[keep])
+    # each run of one value (a flat stretch: one point where the curve rises) is its first
+    # and last point: a run's own value (to float noise) gives its first point, a value
+    # between two runs lies between the one's last point and the other's first
+    # (interpolating between first points only put values just above a run inside it,
+    # up to 100 codes off)
+    first = np.concatenate(([True], np.diff(y) > 0))
+    last = np.concatenate((np.diff(y) > 0, [True]))
+    y_run, x_first, x_last = y[first], x[first], x[last]
+
+    def inverse(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        values = np.clip(values, y_run[0], y_run[-1])
+        run = np.clip(np.searchsorted(y_run, values, side="right") - 1, 0, len(y_run) - 2)
+        low, high = y_run[run], y_run[run + 1]
+        between = x_last[run] + (values - low) / (high - low) * (x_first[run + 1] - x_last[run])
+        return np.where(
+            values - low <= _RUN_NOISE,
+            x_first[run],
+            np.where(high - values <= _RUN_NOISE, x_first[run + 1], between),
+        )
+
+    return inverse
 
 
 class ProfileColour:

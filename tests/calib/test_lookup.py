@@ -174,17 +174,12 @@ def test_forward_agrees_with_littlecms(profiles, kind):
 
 @pytest.mark.parametrize("kind", ["matrix", "lut-v2", "lut-v4"])
 def test_rgb_to_xyz_to_rgb_within_one_16_bit_code(profiles, kind):
-    """Through the command's JSON, both ways; channels from 5 % up.
-
-    Below that a 16-bit table holds one colour for many codes (the LUT profile's input
-    curves rise as x² from black, the GOG curve of the matrix one is flat there too), so
-    no inverse can give the code back: there the colour comes back instead.
-    """
-    RGB = _grid_RGB(low=0.05)
+    """Through the command's JSON, both ways, over the whole cube."""
+    RGB = _grid_RGB()
     forward = _rows(profiles[kind], "--rgb", RGB, "--scale", "1")
     XYZ = np.array([r["relative"]["XYZ"] for r in forward])
     back = _rows(profiles[kind], "--xyz", XYZ, "--scale", "1")
-    assert all(r["in_gamut"] for r in back)
+    assert all(r["in_gamut"] and r["same_colour_codes"] is None for r in back)
     assert np.abs(np.array([r["RGB"] for r in back]) - RGB).max() <= CODE_16
 
 
@@ -194,19 +189,95 @@ def _near_black_grid() -> np.ndarray:
     return codes[np.array(list(np.ndindex(len(codes), len(codes), len(codes))))] / 65535.0
 
 
-def test_matrix_profile_round_trips_within_one_code_down_to_black(profiles):
-    """The v2 curv tables rise wherever the curves do: every code near black comes back.
+@pytest.mark.parametrize("kind", ["matrix", "lut-v2", "lut-v4"])
+def test_round_trips_within_one_code_down_to_black(profiles, kind):
+    """The tables rise wherever the curves do: every code near black comes back.
 
     (Rounded entry by entry, a 4096-entry table of the GOG curve held one colour for up
-    to 48 codes near black, and the round trip came back up to 36 codes off.)
+    to 48 codes near black, and the matrix profile's round trip came back up to 36 codes
+    off; the LUT profile's A curves held one colour for the first 300-1000 codes, and its
+    round trip came back up to 492 codes off on this grid.)
     """
     RGB = _near_black_grid()
-    forward = _rows(profiles["matrix"], "--rgb", RGB, "--scale", "1")
-    back = _rows(
-        profiles["matrix"], "--xyz", [r["relative"]["XYZ"] for r in forward], "--scale", "1"
-    )
-    assert all(r["in_gamut"] for r in back)
+    forward = _rows(profiles[kind], "--rgb", RGB, "--scale", "1")
+    back = _rows(profiles[kind], "--xyz", [r["relative"]["XYZ"] for r in forward], "--scale", "1")
+    assert all(r["in_gamut"] and r["same_colour_codes"] is None for r in back)
     assert np.abs(np.array([r["RGB"] for r in back]) - RGB).max() <= CODE_16
+
+
+@pytest.mark.parametrize(("kind", "channel"), [("lut-v2", 1), ("lut-v4", 0)])
+def test_lut_profile_round_trips_every_code_of_a_channel_and_near_black(profiles, kind, channel):
+    """Through the Python API: all 65536 codes of one channel (the others 0), and codes
+    0 to 64 on every channel at once; each comes back within one code, the only RGB
+    (to a code) that shows its colour. (Before the A curves rose a code an entry: up to
+    956 codes off on the green ramp, 64 on the codes 0 to 64, where all showed black.)
+    """
+    from calib.lookup import read_lookup
+
+    lookup = read_lookup(str(profiles[kind]))
+    a2b = lookup.colour.profile.tags["A2B0"]
+    for curve in a2b.input_tables if kind == "lut-v2" else a2b.a_curves:
+        assert np.diff(curve.codes.astype(int)).min() >= 1  # the woled's curves rise
+    ramp = np.zeros((65536, 3))
+    ramp[:, channel] = np.arange(65536) / 65535.0
+    low = np.random.default_rng(11).integers(0, 65, (500, 3)) / 65535.0
+    greys = np.repeat(np.arange(65)[:, None], 3, axis=1) / 65535.0
+    RGB = np.vstack([ramp, low, greys])
+    back, outside = lookup.colour.PCS_to_RGB(lookup.colour.RGB_to_PCS(RGB))
+    assert not np.any(outside)
+    assert np.abs(np.clip(back, 0.0, 1.0) - RGB).max() <= CODE_16
+    assert all(same is None for same in lookup.same_colour_codes(np.clip(back, 0.0, 1.0)))
+
+
+def test_a_flat_table_is_flagged_with_the_codes_that_show_the_colour(tmp_path):
+    """A pure 2.2 power rounded into a 4096-entry table is 0 for the first 305 codes
+    (ArgyllCMS and older profiles hold such tables): no inverse can tell those codes
+    apart, and the lookup says which show the colour instead of pretending."""
+    from profiles.icc import write_profile
+    from profiles.icc.build import build_display_profile
+    from profiles.icc.curves import ParametricCurve, TabulatedCurve
+
+    colorants = np.array([[0.41, 0.36, 0.18], [0.21, 0.72, 0.07], [0.02, 0.12, 0.95]])
+    curves = [TabulatedCurve.from_curve(ParametricCurve(0, (2.2,)), 4096)] * 3
+    profile = build_display_profile(
+        colorants_XYZ=colorants,
+        white_XYZ=colorants.sum(axis=1),
+        curves=curves,
+        luminance_cd_m2=100.0,
+        description="flat near black",
+        version=2,
+    )
+    path = write_profile(profile, tmp_path / "flat.icc")
+    first = int(np.argmax(curves[0].codes > 0))  # the first entry above 0
+    run_end = int(np.floor((first - 1) * 65535 / 4095))  # the last code showing black
+    RGB = np.array([[10, 0, 0], [300, 300, 300], [30000, 20, 65535], [5000, 5000, 5000]])
+    forward = _rows(path, "--rgb", RGB / 65535.0, "--scale", "1")
+    back = _rows(path, "--xyz", [r["relative"]["XYZ"] for r in forward], "--scale", "1")
+    same = [r["same_colour_codes"] for r in back]
+    assert same[0] == {name: [0, run_end] for name in "RGB"}
+    assert same[1] == same[0]
+    assert same[2] == {"G": [0, run_end]}  # red and blue tell their codes apart
+    assert same[3] is None
+    got = np.array([r["RGB"] for r in back]) * 65535.0
+    for row, expected, runs in zip(got, RGB, same, strict=True):
+        for c, name in enumerate("RGB"):
+            low, high = (runs or {}).get(name, (expected[c], expected[c]))
+            assert low - 1 <= row[c] <= high + 1 and low <= expected[c] <= high
+    # every code of a channel up to 2000: back within one code, or in the run flagged
+    # (a value just above a flat run used to come back inside it: code 497 as 484.96)
+    from calib.lookup import read_lookup
+
+    lookup = read_lookup(str(path))
+    ramp = np.zeros((2001, 3))
+    ramp[:, 0] = np.arange(2001) / 65535.0
+    back, _ = lookup.colour.PCS_to_RGB(lookup.colour.RGB_to_PCS(ramp))
+    same = lookup.same_colour_codes(back)
+    for code, found, runs in zip(range(2001), back[:, 0] * 65535.0, same, strict=True):
+        low, high = (runs or {}).get("R", (code, code))
+        assert low - 1 <= found <= high + 1 and low <= code <= high
+    text = run_calib_in_process("lookup", str(path), "--xyz", "0,0,0")
+    assert text.returncode == 0, text.stderr
+    assert f"NOT UNIQUE: 16-bit codes R 0–{run_end}, G 0–{run_end}, B 0–{run_end}" in text.stdout
 
 
 @pytest.mark.parametrize("kind", ["matrix", "lut-v2"])
