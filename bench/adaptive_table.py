@@ -6,7 +6,10 @@ For each built-in display, target (``fixed`` = the fixed plan) and seed: ``measu
 the settle time measured (per-jump waits), ``fit_readings`` on the fitted patches with the
 verification patches held out, and the chosen model scored against the display's
 noise-free truth on 2000 fresh random colours. Prints the rows of the table in
-``docs/adaptive.md``.
+``docs/adaptive.md``; ``readings`` are those the simulated meter took, the latency
+measurement's included.
+
+    python bench/adaptive_table.py ips wide        # only these displays
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import drivers.sim  # noqa: E402
 from calib.calibrate import measure  # noqa: E402
 from calib.fit import fit_readings  # noqa: E402
 from calib.specs import run_specs  # noqa: E402
@@ -48,7 +52,22 @@ def truth(model, preset: str) -> tuple[float, float]:
     return float(errors.mean()), float(np.percentile(errors, 95))
 
 
+_METERS: list = []
+_make_simulation = drivers.sim.make_simulation
+
+
+def _counted_simulation(*args, **kwargs):
+    """``make_simulation``, keeping the meter so that its readings can be counted."""
+    display, meter, generator = _make_simulation(*args, **kwargs)
+    _METERS.append(meter)
+    return display, meter, generator
+
+
+drivers.sim.make_simulation = _counted_simulation
+
+
 def row(preset: str, target: float | None, seed: int) -> str:
+    _METERS.clear()
     with tempfile.TemporaryDirectory() as folder:
         settings = run_specs(
             output=Path(folder) / "x.icc",
@@ -72,7 +91,8 @@ def row(preset: str, target: float | None, seed: int) -> str:
     stopped = adaptive.stopped_because.split(":")[0] if adaptive else "—"
     return (
         f"| {preset} | {'fixed plan' if target is None else target} | {seed} | "
-        f"{int(fit.sum())} + {int((~fit).sum())} | {measured.measuring_time_s:.0f} | "
+        f"{int(fit.sum())} + {int((~fit).sum())} | {_METERS[0].measurement_count} | "
+        f"{measured.measuring_time_s:.0f} | "
         f"{result.model.method} | {result.report.heldout_dE2000['mean']:.3f} | "
         f"{mean:.3f} / {p95:.3f} | {stopped} | {compute_s:.0f} |"
     )
@@ -81,11 +101,14 @@ def row(preset: str, target: float | None, seed: int) -> str:
 def main() -> None:
     warnings.simplefilter("ignore")
     print(
-        "| display | target | seed | patches | time (s) | model | held-out mean | "
+        "| display | target | seed | patches | readings | time (s) | model | held-out mean | "
         "truth mean / p95 | stopped | compute (s) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    chosen = sys.argv[1:] or list(TARGETS)
     for preset, targets in TARGETS.items():
+        if preset not in chosen:
+            continue
         for target in targets:
             for seed in (0, 1):
                 print(row(preset, target, seed), flush=True)

@@ -45,9 +45,11 @@ __all__ = [
     "specs_from_options",
 ]
 
-#: Adaptive runs: the patch budget and verification set when not given.
+#: Adaptive runs: the patch budget and verification set when not given. 8 held-out
+#: patches: with the latency measurement's 12 readings and the start set's 22 + 2 (4 of
+#: them the latency's), 40 readings in all on an additive display (docs/adaptive.md).
 ADAPTIVE_BUDGET = 300
-ADAPTIVE_VERIFY = 16
+ADAPTIVE_VERIFY = 8
 
 #: The settle wait the runner uses until one is measured or given, s.
 DEFAULT_SETTLE_S = 0.2

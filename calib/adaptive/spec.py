@@ -70,7 +70,7 @@ class AdaptiveSpec:
     accuracy_dE: float | None = 0.5
     max_patches: int = 300
     time_budget_s: float | None = None
-    verification: int = 16
+    verification: int = 8
     seed: int = 0
     growth: float = 0.3
     min_batch: int = 6

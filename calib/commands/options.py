@@ -296,7 +296,7 @@ def plan_options(function: F) -> F:
                 "--verify",
                 type=click.IntRange(min=0),
                 default=None,
-                help="Verification patches, held out and never fitted [32; adaptive 16].",
+                help="Verification patches, held out and never fitted [32; adaptive 8].",
             ),
             click.option(
                 "--accuracy",

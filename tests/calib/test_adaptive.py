@@ -78,7 +78,7 @@ def test_an_additive_display_stops_at_the_target_after_a_few_dozen_patches() -> 
     assert result.stopped_because.startswith("target reached")
     assert 24 <= fit.sum() <= 48  # the start set and white and grey read again
     assert result.steps[-1].model_dE <= 0.35
-    assert (~fit).sum() == 16  # the verification set, after the fit set
+    assert (~fit).sum() == 8  # the verification set, after the fit set
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         fitted = fit_readings(result.RGB[fit], result.XYZ_cd_m2[fit])
@@ -186,7 +186,7 @@ def test_cli_calibrate_adaptively_reports_how_it_went(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert report["adaptive"]["stopped_because"].startswith("target reached")
-    assert report["patches"]["fit"] < 40 and report["patches"]["verify"] == 16
+    assert report["patches"]["fit"] < 40 and report["patches"]["verify"] == 8
     assert report["heldout_dE2000"]["method"] == "verification patches, not fitted"
     assert "cross-validates at" in result.stderr
     text = run_calib_in_process("calibrate", "--accuracy", "0.4", "-o", "t.icc", cwd=tmp_path)

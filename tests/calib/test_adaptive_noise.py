@@ -107,8 +107,8 @@ def test_adaptive_accuracy_0_3_on_ips_takes_the_start_set_and_the_verification(
         counts.append(meter.measurement_count)
         assert measured.adaptive is not None
         assert measured.adaptive.stopped_because.startswith("target reached")
-    # 22 start patches, white and grey again, 16 verification patches (no latency: --settle)
-    assert counts == [40, 40, 40]
+    # 22 start patches, white and grey again, 8 verification patches (no latency: --settle)
+    assert counts == [32, 32, 32]
 
 
 def test_a_target_under_the_noise_floor_is_reported_unreachable_after_the_start_set(

@@ -66,6 +66,26 @@ def test_the_latency_readings_serve_as_the_start_sets_white_and_grey(
     assert whites[0] == pytest.approx(whites[1], rel=0.01)
 
 
+@pytest.mark.parametrize("preset", ["ips", "wide"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_accuracy_0_3_on_an_additive_display_takes_40_readings_all_told(
+    tmp_path: Path, meters: list, preset: str, seed: int
+) -> None:
+    """Issue 13's goal, counted at the simulated meter: ``calib calibrate --accuracy 0.3
+    --no-calibration`` on ``ips`` and ``wide``."""
+    specs = run_specs(
+        output=tmp_path / "g.icc", preset=preset, seed=seed, accuracy=0.3, settle_time_s=None
+    )
+    measured = quietly(specs)
+    assert measured.adaptive is not None
+    assert measured.adaptive.stopped_because.startswith("target reached")
+    (meter,) = meters
+    # latency 12 (20 before), the start set 22 + 2 of which 4 are the latency's (24
+    # before), verification 8 (16 before): 60 before
+    assert meter.measurement_count == 12 + 20 + 8 == 40
+    assert measured.measured == 28 and measured.adaptive.reused_from_latency == 4
+
+
 def test_a_calibrating_run_does_not_take_the_latency_readings(tmp_path: Path) -> None:
     # its plan is measured through curves the latency measurement did not see
     specs = run_specs(
