@@ -287,14 +287,16 @@ def _first_rise_holds(
 
     The start must have read the level the fall settled at (as closely as it settled), so
     the dark had arrived before the rise was shown; and the rise must have settled
-    promptly: its stability was judged on the noise of the start's few readings alone,
-    and a long wait for it (a noisy meter) gives a settle time set by a late outlier.
+    promptly (from its change on, at most twice ``stable_readings`` readings): its
+    stability was judged on the noise of the start's few readings alone, and a long wait
+    for it (a noisy meter) gives a settle time set by a late outlier.
     """
     if fall.stale_baseline:
         return False
     step = abs(fall.from_Y_cd_m2 - fall.to_Y_cd_m2)
     allowed = max(session.tolerance * step, 4.0 * session.sigma_cd_m2(fall.to_Y_cd_m2))
-    prompt = len(rise.samples) <= 2 * session.stable_readings
+    from_change = sum(sample.end_s > rise.update_delay_s for sample in rise.samples)
+    prompt = from_change <= 2 * session.stable_readings  # 4 when it settles in a reading
     return prompt and abs(start_Y - fall.to_Y_cd_m2) <= allowed
 
 

@@ -85,6 +85,18 @@ def test_a_clean_start_trusts_the_first_rise_and_takes_a_dozen_readings(seed: in
     assert result.readings == meter.measurement_count == 12
 
 
+@pytest.mark.parametrize("delay_s", [0.7, 1.0])
+def test_a_delay_from_a_steady_start_still_trusts_the_first_rise(delay_s: float) -> None:
+    # the readings before the change are the delay, not the rise's settling
+    display, meter, generator = make_simulation(
+        "ips", seed=0, pipeline_delay_s=delay_s, initial_RGB=(0.5, 0.5, 0.5)
+    )
+    result = measure_latency(generator, meter, display.clock)
+    assert result.set_aside == ()
+    assert [t.kind for t in result.transitions] == ["rise", "fall"]
+    assert delay_s <= result.update_delay_s < delay_s + 0.1
+
+
 @pytest.mark.parametrize("delay_s", [1.0, 2.0, 3.0, 5.0])
 def test_a_long_delay_still_bounds_the_time_constants_from_above(delay_s: float) -> None:
     # the delay grid's step grows with the delay; the readings allow a valley of (delay,
