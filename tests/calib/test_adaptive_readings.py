@@ -86,7 +86,7 @@ def test_accuracy_0_3_on_an_additive_display_takes_40_readings_all_told(
     assert measured.measured == 28 and measured.adaptive.reused_from_latency == 4
 
 
-def test_a_calibrating_run_does_not_take_the_latency_readings(tmp_path: Path) -> None:
+def test_a_calibrating_run_does_not_take_the_latency_readings(tmp_path: Path, meters: list) -> None:
     # its plan is measured through curves the latency measurement did not see
     specs = run_specs(
         output=tmp_path / "c.icc",
@@ -98,6 +98,14 @@ def test_a_calibrating_run_does_not_take_the_latency_readings(tmp_path: Path) ->
     )
     measured = quietly(specs)
     assert measured.adaptive is not None and measured.adaptive.reused_from_latency == 0
+    # readings.latency counts the latency measurement's own readings, and every reading at
+    # the meter is counted once
+    assert measured.calibration is not None
+    readings = measured.calibration.readings
+    assert readings["latency"] == 12
+    (meter,) = meters
+    assert meter.measurement_count == sum(readings.values()) + len(measured.plan)
+    assert measured.measured == len(measured.plan)
 
 
 def test_a_run_that_took_latency_readings_resumes_from_its_journal(tmp_path: Path) -> None:
