@@ -53,6 +53,13 @@ _SNAP = 2e-5
 #: A linear value this close to a flat run of a tone curve is on it (float noise).
 _RUN_NOISE = 1e-12
 
+#: Halvings of the bracket a parametric tone curve's inverse is refined by.
+_BISECTIONS = 30
+
+#: ... where interpolating its samples misses the curve by more than this in x (a
+#: hundredth of a 16-bit code), judged by the samples' slope.
+_CURVE_MISS = 1.5e-7
+
 #: Gauss-Newton steps of the numerical inverse (each a forward pass and a Jacobian).
 _INVERSE_ITERATIONS = 30
 
@@ -134,7 +141,12 @@ def _curve_inverse(curve: Curve) -> Callable[[NDArray[np.float64]], NDArray[np.f
         values = np.clip(values, y_run[0], y_run[-1])
         run = np.clip(np.searchsorted(y_run, values, side="right") - 1, 0, len(y_run) - 2)
         low, high = y_run[run], y_run[run + 1]
-        between = x_last[run] + (values - low) / (high - low) * (x_first[run + 1] - x_last[run])
+        below, above = x_last[run], x_first[run + 1]
+        between = below + (values - low) / (high - low) * (above - below)
+        if not nodes:  # a function, not a table: where interpolating misses, bisect
+            slope = (high - low) / np.maximum(above - below, 1e-300)
+            missed = np.abs(curve.evaluate(between) - values) > _CURVE_MISS * slope
+            between[missed] = _bisect(curve, values[missed], below[missed], above[missed])
         return np.where(
             values - low <= _RUN_NOISE,
             x_first[run],
@@ -142,6 +154,27 @@ def _curve_inverse(curve: Curve) -> Callable[[NDArray[np.float64]], NDArray[np.f
         )
 
     return inverse
+
+
+def _bisect(
+    curve: Curve,
+    values: NDArray[np.float64],
+    below: NDArray[np.float64],
+    above: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Return x in [below, above] where the rising curve reaches ``values``, by bisection.
+
+    Between the dense samples a curve that rises as a power from a threshold (a GOG curve
+    just above its black) is far from linear: interpolating the samples put codes just
+    above it up to 1.8 codes off. :data:`_BISECTIONS` halvings of the 3-code bracket
+    leave 3e-9 codes.
+    """
+    for _ in range(_BISECTIONS):
+        middle = 0.5 * (below + above)
+        short = curve.evaluate(middle) < values
+        below = np.where(short, middle, below)
+        above = np.where(short, above, middle)
+    return 0.5 * (below + above)
 
 
 class ProfileColour:

@@ -280,6 +280,48 @@ def test_a_flat_table_is_flagged_with_the_codes_that_show_the_colour(tmp_path):
     assert f"NOT UNIQUE: 16-bit codes R 0–{run_end}, G 0–{run_end}, B 0–{run_end}" in text.stdout
 
 
+def test_a_curve_black_up_to_a_threshold_round_trips_just_above_it(tmp_path):
+    """A v4 GOG ``para`` with an input offset is black up to X = −b/a and rises from there
+    as a power: the codes just above come back within one code (interpolating the
+    inverse's samples instead of bisecting the curve brought them back up to 1.3 codes
+    off), and those below are flagged as one colour."""
+    from profiles.icc import write_profile
+    from profiles.icc.build import build_display_profile
+    from profiles.icc.curves import ParametricCurve
+
+    gain, gamma, black = 1.0155, 1.9, 0.0012
+    scale = (1.0 - black) ** (1.0 / gamma)
+    threshold = (gain - 1.0) / gain  # -b/a
+    curve = ParametricCurve(
+        4, (gamma, gain * scale, (1 - gain) * scale, 0.0, threshold, black, black)
+    )
+    colorants = np.array([[0.41, 0.36, 0.18], [0.21, 0.72, 0.07], [0.02, 0.12, 0.95]])
+    profile = build_display_profile(
+        colorants_XYZ=colorants,
+        white_XYZ=colorants.sum(axis=1),
+        curves=[curve] * 3,
+        luminance_cd_m2=100.0,
+        description="gog",
+        version=4,
+    )
+    from calib.lookup import read_lookup
+
+    lookup = read_lookup(str(write_profile(profile, tmp_path / "gog.icc")))
+    threshold = lookup.colour.profile.curves[1].params[4] * 65535  # as stored
+    codes = np.arange(int(threshold) - 20, int(threshold) + 200)
+    RGB = np.full((len(codes), 3), 0.5)  # red and blue off their black runs
+    RGB[:, 1] = codes / 65535.0
+    back, _ = lookup.colour.PCS_to_RGB(lookup.colour.RGB_to_PCS(RGB))
+    same = lookup.same_colour_codes(back)
+    for code, found, runs in zip(codes, back[:, 1] * 65535, same, strict=True):
+        if code < threshold:
+            assert runs is not None and runs["G"][0] == 0 and code <= runs["G"][1]
+        elif runs is None:
+            assert abs(found - code) <= 1.0
+        else:  # a code a hair above the threshold shows black to 1e-12
+            assert runs["G"][0] <= code <= runs["G"][1]
+
+
 @pytest.mark.parametrize("kind", ["matrix", "lut-v2"])
 def test_near_black_the_colour_comes_back(profiles, kind):
     rng = np.random.default_rng(3)
