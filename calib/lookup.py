@@ -11,9 +11,9 @@ xyY or CIELAB D50; with ``absolute`` the XYZ or xyY is the display's own, in cd/
 colour the display cannot show (the RGB found shows it more than
 :data:`IN_GAMUT_DE2000` off) is flagged; the RGB is then the clipped one, and its colour
 (the nearest the display shows) is given with its ΔE2000 from the colour asked for.
-Where the profile gives exactly the same colour for several codes of a channel around the
-RGB found (a flat stretch of a 16-bit table), the inverse is not unique: the codes that
-show that colour are given (:meth:`ProfileLookup.same_colour_codes`).
+Where the profile gives the same colour (to float noise) for several codes of a channel
+around the RGB found (a flat stretch of a 16-bit table or of a curve), the inverse is not
+unique: the codes that show that colour are given (:meth:`ProfileLookup.same_colour_codes`).
 
 The transforms are :class:`calib.verification.expected.ProfileColour`'s (matrix/TRC exact,
 LUT profiles inverted numerically).
