@@ -16,12 +16,13 @@ from numpy.typing import NDArray
 
 from calib.colorimetry import delta_E_statistics
 from calib.errors import CalibError
-from calib.model import MODEL_CHOICES, FitWarning, fit_display_model
+from calib.model import MODEL_CHOICES, DisplayModel, FitWarning, fit_display_model
 from calib.model.checks import check_readings
 from calib.model.readings import reference_white, validate_readings
 from calib.records import FitResult
 from calib.report import display_report
 from calib.verify import (
+    ModelChoice,
     ProfileAsModel,
     cross_validate,
     fit_delta_E,
@@ -78,22 +79,9 @@ def fit_readings(
     with warnings.catch_warnings(record=True) as checked:
         warnings.simplefilter("always", FitWarning)
         check_readings(RGB, XYZ_cd_m2)
-    choice = None
-    method = model
-    if model == "auto":
-        choice = select_model(
-            RGB, XYZ_cd_m2, folds=CV_FOLDS, seed=seed, white_XYZ_cd_m2=white_XYZ_cd_m2
-        )
-        method = choice.method
+    choice, fitted, caught = _fit_every_patch(RGB, XYZ_cd_m2, model, seed, white_XYZ_cd_m2)
+    method = model if choice is None else choice.method
     white = reference_white(RGB, XYZ_cd_m2) if white_XYZ_cd_m2 is None else white_XYZ_cd_m2
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", FitWarning)
-        if choice is not None and method in choice.fits:  # fitted to every patch already
-            fitted = choice.fits[method]
-            for record in choice.fit_warnings.get(method, ()):
-                warnings.warn(record.message, record.category, stacklevel=2)
-        else:
-            fitted = fit_display_model(RGB, XYZ_cd_m2, method=method, white_XYZ_cd_m2=white)
     profile = None
     scored: Any = fitted
     if description is not None:
@@ -128,6 +116,34 @@ def fit_readings(
         warnings=_passed_on([*checked, *caught], set(fitted.notes)),
     )
     return FitResult(fitted, report, profile)
+
+
+def _fit_every_patch(
+    RGB: NDArray[np.float64],
+    XYZ_cd_m2: NDArray[np.float64],
+    model: str,
+    seed: int,
+    white_XYZ_cd_m2: NDArray[np.float64] | None,
+) -> tuple[ModelChoice | None, DisplayModel, list[warnings.WarningMessage]]:
+    """Choose the model (``auto``) and fit it to every patch; return the choice, the model
+    and the FitWarnings of its fit (``auto``'s own fit of it, its warnings given again)."""
+    choice = None
+    method = model
+    if model == "auto":
+        choice = select_model(
+            RGB, XYZ_cd_m2, folds=CV_FOLDS, seed=seed, white_XYZ_cd_m2=white_XYZ_cd_m2
+        )
+        method = choice.method
+    white = reference_white(RGB, XYZ_cd_m2) if white_XYZ_cd_m2 is None else white_XYZ_cd_m2
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", FitWarning)
+        if choice is not None and method in choice.fits:  # fitted to every patch already
+            fitted = choice.fits[method]
+            for record in choice.fit_warnings.get(method, ()):
+                warnings.warn(record.message, record.category, stacklevel=2)
+        else:
+            fitted = fit_display_model(RGB, XYZ_cd_m2, method=method, white_XYZ_cd_m2=white)
+    return choice, fitted, caught
 
 
 def _passed_on(records: list[warnings.WarningMessage], noted: set[str]) -> tuple[str, ...]:

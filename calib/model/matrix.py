@@ -11,19 +11,15 @@ rather than raw XYZ.
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
-import hashlib
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from calib.colorimetry import XYZ_to_Lab_fast, XYZ_to_Lab_relative
 from calib.errors import CalibError, FitWarning
 from calib.model.base import PredictedWhiteBlack
 from calib.model.curves import ToneCurve
@@ -34,7 +30,13 @@ from calib.model.matrix_families import (
     para_family,
     shaper_family,
 )
-from calib.model.readings import finite_readings, reference_white
+from calib.model.matrix_objective import (
+    INTERACTION_TERM_COUNT,
+    fit_objective,
+    interaction_terms,
+)
+from calib.model.readings import reference_white
+from calib.model.remembered import remembered, remembered_fits
 
 if TYPE_CHECKING:
     from profiles.icc.profile import ICCProfile
@@ -119,22 +121,6 @@ class MatrixDisplayModel(PredictedWhiteBlack):
 # --- the fit -----------------------------------------------------------------
 
 
-def _check_inputs(
-    RGB: ArrayLike, XYZ_cd_m2: ArrayLike
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    RGB, XYZ = finite_readings(RGB, XYZ_cd_m2)
-    if len(RGB) < 4:
-        raise CalibError(f"too few readings to fit a display model: {len(RGB)} (need at least 4)")
-    RGB = np.clip(RGB, 0.0, 1.0)
-    distinct = len(np.unique(np.round(RGB, 6), axis=0))
-    if distinct < 4 or np.any(RGB.max(axis=0) <= 0.0):
-        raise CalibError(
-            f"the readings cover too little of the RGB cube to fit a display model "
-            f"({distinct} distinct patches; every channel must be driven)"
-        )
-    return RGB, XYZ
-
-
 def _initial_matrix(
     RGB: NDArray[np.float64], XYZ: NDArray[np.float64], drive0: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -147,33 +133,6 @@ def _initial_matrix(
     if np.any(black) and np.linalg.cond(M) < 1e8:
         c = np.linalg.solve(M, XYZ[black].mean(axis=0))
     return M, np.clip(c, 0.0, MAX_BLACK_SHARE * 0.5)
-
-
-#: Ridge weight of the interaction coefficients (ΔE2000-like residual per unit, white Y = 1):
-#: only keeps them determined where the chart cannot tell a term from the matrix.
-INTERACTION_PRIOR = 1.0
-
-
-def interaction_terms(drive: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Return the non-additive terms of linear drives (N, 3) in [0, 1]: (N, 4).
-
-    ``min(r, g, b)``, the drive of a white sub-pixel on an RGBW panel (WOLED
-    panels light W from the common part of linear R, G and B), and the three
-    pairwise products ``r·g``, ``g·b``, ``b·r``: to first order, channel
-    crosstalk and power limiting that depends on what else is lit. All vanish
-    on black and on a single channel, so the primaries' ramps are unchanged.
-    """
-    return np.column_stack(
-        [
-            drive.min(axis=1),
-            drive[:, 0] * drive[:, 1],
-            drive[:, 1] * drive[:, 2],
-            drive[:, 2] * drive[:, 0],
-        ]
-    )
-
-
-INTERACTION_TERM_COUNT = 4
 
 
 def _start(family: Family, RGB: Vector, XYZ_n: Vector, K: int) -> tuple[Vector, Vector, Vector]:
@@ -264,170 +223,14 @@ def _solve(
     else:
         message = f"{method}: the fit did not converge ({result.message})"
     if not result.success:
-        warnings.warn(message, FitWarning, stacklevel=5)
+        warnings.warn(message, FitWarning, stacklevel=7)
         notes.append(message)
     if not np.all(np.isfinite(result.x)):
         raise CalibError(f"{method}: the fit produced non-finite parameters")
     return result.x, notes
 
 
-#: The CIELAB rows' weights on f(X/Xn), f(Y/Yn), f(Z/Zn): L*, a*, b*.
-_LAB_ROWS = np.array([[0.0, 116.0, 0.0], [500.0, -500.0, 0.0], [0.0, 200.0, -200.0]])
-_EPSILON = (6.0 / 29.0) ** 3
-_KAPPA_SLOPE = 1.0 / (3.0 * (6.0 / 29.0) ** 2)
-
-
-def _Lab_derivative(XYZ: Vector, white: Vector) -> Vector:
-    """Return dLab/dXYZ of :func:`~calib.colorimetry.XYZ_to_Lab_fast` per row: (N, 3, 3)."""
-    t = XYZ / white
-    with np.errstate(divide="ignore"):
-        slope = np.where(t > _EPSILON, 1.0 / (3.0 * np.cbrt(t) ** 2), _KAPPA_SLOPE)
-    return _LAB_ROWS[None, :, :] * (slope / white)[:, None, :]
-
-
-def _interaction_derivative(shape: Vector) -> Vector:
-    """Return d :func:`interaction_terms` / d shape per row: (N, 4, 3)."""
-    count = len(shape)
-    out = np.zeros((count, INTERACTION_TERM_COUNT, 3))
-    out[np.arange(count), 0, np.argmin(shape, axis=1)] = 1.0
-    for term, (i, j) in enumerate(((0, 1), (1, 2), (2, 0)), start=1):
-        out[:, term, i] = shape[:, j]
-        out[:, term, j] = shape[:, i]
-    return out
-
-
-@dataclass(frozen=True)
-class _Objective:
-    """The fit's residuals and their Jacobian, with the parameters' layout.
-
-    Parameters are M (9, white Y = 1), the black shares c (3), the curve parameters,
-    then with K interaction terms their 3·K coefficients; residuals are the CIELAB
-    differences (N·3), then the family's penalty, then the interaction prior.
-    """
-
-    family: Family
-    RGB: Vector
-    white_n: Vector
-    Lab_measured: Vector
-    K: int
-
-    @property
-    def end(self) -> int:
-        return 12 + self.family.size
-
-    def unpack(self, x: Vector) -> tuple[Vector, Vector, Vector, Vector]:
-        end = self.end
-        return x[:9].reshape(3, 3), x[9:12], x[12:end], x[end:].reshape(3, self.K)
-
-    @property
-    def penalty_weight(self) -> float:
-        return np.sqrt(len(self.RGB)) if self.family.penalty_grows_with_data else 1.0
-
-    def residuals(self, x: Vector) -> Vector:
-        family, K = self.family, self.K
-        M, c, p, N = self.unpack(x)
-        if K:
-            shape = family.drive(self.RGB, np.zeros(3), p)
-            XYZ_model = (c + (1.0 - c) * shape) @ M.T + interaction_terms(shape) @ N.T
-        else:
-            XYZ_model = family.drive(self.RGB, c, p) @ M.T
-        r = (XYZ_to_Lab_fast(XYZ_model, self.white_n) - self.Lab_measured).ravel()
-        if family.penalty is not None:
-            r = np.concatenate([r, family.penalty(p) * self.penalty_weight])
-        if K:
-            r = np.concatenate([r, INTERACTION_PRIOR * x[self.end :]])
-        return r
-
-    @property
-    def has_jacobian(self) -> bool:
-        family = self.family
-        return family.derivatives is not None and (
-            family.penalty is None or family.penalty_derivative is not None
-        )
-
-    def jacobian(self, x: Vector) -> Vector:
-        """Return d residuals / d x: (rows, parameters), the chain rule through CIELAB."""
-        family, K, end = self.family, self.K, self.end
-        assert family.derivatives is not None
-        M, c, p, N = self.unpack(x)
-        shape, d_shape = family.derivatives(self.RGB, p)
-        drive = c + (1.0 - c) * shape
-        XYZ_model = drive @ M.T
-        count = len(self.RGB)
-        d_XYZ = np.zeros((count, 3, len(x)))
-        for i in range(3):
-            d_XYZ[:, i, 3 * i : 3 * i + 3] = drive
-        d_XYZ[:, :, 9:12] = M[None, :, :] * (1.0 - shape)[:, None, :]
-        d_XYZ[:, :, 12:end] = (M * (1.0 - c)) @ d_shape
-        if K:
-            terms = interaction_terms(shape)
-            XYZ_model = XYZ_model + terms @ N.T
-            d_terms = _interaction_derivative(shape)
-            d_XYZ[:, :, 12:end] += (N @ d_terms) @ d_shape
-            for i in range(3):
-                d_XYZ[:, i, end + i * K : end + (i + 1) * K] = terms
-        d_Lab = _Lab_derivative(XYZ_model, self.white_n) @ d_XYZ
-        rows = [d_Lab.reshape(3 * count, len(x))]
-        if family.penalty is not None:
-            assert family.penalty_derivative is not None
-            d_penalty = family.penalty_derivative(p) * self.penalty_weight
-            block = np.zeros((len(d_penalty), len(x)))
-            block[:, 12:end] = d_penalty
-            rows.append(block)
-        if K:
-            block = np.zeros((3 * K, len(x)))
-            block[:, end:] = INTERACTION_PRIOR * np.eye(3 * K)
-            rows.append(block)
-        return np.vstack(rows)
-
-
-def _objective(
-    family: Family,
-    RGB: ArrayLike,
-    XYZ_cd_m2: ArrayLike,
-    white_XYZ_cd_m2: ArrayLike | None,
-    K: int,
-) -> tuple[_Objective, Vector, float]:
-    """Return the objective of a fit, the readings relative to the white (Y = 1), Y_w."""
-    RGB, XYZ = _check_inputs(RGB, XYZ_cd_m2)
-    white = reference_white(RGB, XYZ) if white_XYZ_cd_m2 is None else np.asarray(white_XYZ_cd_m2)
-    Y_w = float(white[1])
-    if not Y_w > 0:
-        raise CalibError(f"the white reading has no luminance (Y = {Y_w:g} cd/m²)")
-    XYZ_n = XYZ / Y_w
-    white_n = white / Y_w
-    Lab_measured = XYZ_to_Lab_relative(XYZ_n, white_n)
-    return _Objective(family, RGB, white_n, Lab_measured, K), XYZ_n, Y_w
-
-
 _FitResult = tuple[MatrixDisplayModel, NDArray[np.float64]]
-#: The fits :func:`remembered_fits` keeps: key → (result, the warnings it gave).
-_REMEMBERED: contextvars.ContextVar[
-    dict[bytes, tuple[_FitResult, tuple[warnings.WarningMessage, ...]]] | None
-] = contextvars.ContextVar("remembered_fits", default=None)
-
-
-@contextlib.contextmanager
-def remembered_fits() -> Iterator[None]:
-    """Within this context a matrix fit to the same readings, white and start is made once.
-
-    ``auto`` fits the ``lut``'s base on an additive display with the very fit of the
-    ``matrix-shaper`` candidate (and the ``lut-para``'s with the ``matrix-para``'s), fold
-    by fold; the second is then the first's result, its warnings given again.
-    """
-    token = _REMEMBERED.set({})
-    try:
-        yield
-    finally:
-        _REMEMBERED.reset(token)
-
-
-def _fit_key(family: Family, K: int, *arrays: ArrayLike | None) -> bytes:
-    digest = hashlib.blake2b(repr((family.method, family.size, family.settings, K)).encode())
-    for array in arrays:
-        digest.update(b"-" if array is None else np.ascontiguousarray(array, float).tobytes())
-        digest.update(b"|" if array is None else repr(np.shape(array)).encode())
-    return digest.digest()
 
 
 def _fit(
@@ -439,35 +242,20 @@ def _fit(
     interactions: bool = False,
     initial_parameters: ArrayLike | None = None,
 ) -> _FitResult:
-    """Fit ``family`` (:func:`_fit_once`), or within :func:`remembered_fits` give it again."""
-    remembered = _REMEMBERED.get()
-    if remembered is None:
-        return _fit_once(
+    """Fit ``family`` (:func:`_fit_once`); within :func:`remembered_fits` once per inputs."""
+    K = INTERACTION_TERM_COUNT if interactions else 0
+    return remembered(
+        (family.method, family.size, family.settings, K),
+        (RGB, XYZ_cd_m2, white_XYZ_cd_m2, initial_parameters),
+        lambda: _fit_once(
             family,
             RGB,
             XYZ_cd_m2,
             white_XYZ_cd_m2,
             interactions=interactions,
             initial_parameters=initial_parameters,
-        )
-    K = INTERACTION_TERM_COUNT if interactions else 0
-    key = _fit_key(family, K, RGB, XYZ_cd_m2, white_XYZ_cd_m2, initial_parameters)
-    if key not in remembered:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            result = _fit_once(
-                family,
-                RGB,
-                XYZ_cd_m2,
-                white_XYZ_cd_m2,
-                interactions=interactions,
-                initial_parameters=initial_parameters,
-            )
-        remembered[key] = (result, tuple(caught))
-    result, given = remembered[key]
-    for record in given:
-        warnings.warn_explicit(record.message, record.category, record.filename, record.lineno)
-    return result
+        ),
+    )
 
 
 def _fit_once(
@@ -488,7 +276,7 @@ def _fit_once(
     per term; zeros without ``interactions``).
     """
     K = INTERACTION_TERM_COUNT if interactions else 0
-    objective, XYZ_n, Y_w = _objective(family, RGB, XYZ_cd_m2, white_XYZ_cd_m2, K)
+    objective, XYZ_n, Y_w = fit_objective(family, RGB, XYZ_cd_m2, white_XYZ_cd_m2, K)
     x0, lower, upper = _start(family, objective.RGB, XYZ_n, K)
     if not np.all(np.isfinite(objective.residuals(x0))):
         raise CalibError(

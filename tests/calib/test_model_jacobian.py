@@ -16,7 +16,7 @@ import pytest
 
 from calib.errors import FitWarning
 from calib.model import fit_display_model, matrix
-from calib.model.matrix import _fit, _objective, _start, fit_matrix_gog, remembered_fits
+from calib.model.matrix import _fit, _start, fit_matrix_gog, remembered_fits
 from calib.model.matrix_families import (
     gamma_family,
     gog_family,
@@ -25,6 +25,7 @@ from calib.model.matrix_families import (
     tangent_toe,
     tangent_toe_derivatives,
 )
+from calib.model.matrix_objective import fit_objective
 from calib.patches import make_patch_set
 from calib.verify import anchor_mask, cross_validate, model_delta_E, select_model
 from drivers.sim import SimulatedDisplay
@@ -70,7 +71,7 @@ def central_differences(function, x: np.ndarray, step: float = 1e-6) -> np.ndarr
 def test_the_analytic_jacobian_is_the_finite_difference_one(name, K, preset):
     family = FAMILIES[name]()
     RGB, XYZ = readings(preset)
-    objective, XYZ_n, _ = _objective(family, RGB, XYZ, None, K)
+    objective, XYZ_n, _ = fit_objective(family, RGB, XYZ, None, K)
     x0, lower, upper = _start(family, objective.RGB, XYZ_n, K)
     rng = np.random.default_rng(3)
     x = x0 + rng.normal(0.0, 0.03, x0.shape) * np.maximum(np.abs(x0), 0.1)
@@ -102,7 +103,9 @@ def test_the_fit_with_the_jacobian_is_the_fit_by_finite_differences(name, K, mon
     noise = np.random.default_rng(5).normal(0.0, 0.003, XYZ.shape) * XYZ
     XYZ = XYZ + noise
     analytic, N_analytic = _fit(FAMILIES[name](), RGB, XYZ, None, interactions=bool(K))
-    monkeypatch.setattr("calib.model.matrix._Objective.has_jacobian", property(lambda self: False))
+    monkeypatch.setattr(
+        "calib.model.matrix_objective.Objective.has_jacobian", property(lambda self: False)
+    )
     numeric, N_numeric = _fit(FAMILIES[name](), RGB, XYZ, None, interactions=bool(K))
     test = make_patch_set("space-filling", 200)
     # the two optima predict the same colours (to well under what anyone sees)

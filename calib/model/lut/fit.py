@@ -172,13 +172,9 @@ def fit_lut(
         measured white (:func:`~calib.model.readings.reference_white`) by default.
     grid_points
         CLUT nodes per axis, 5 to 13 (the fit's unknowns are 3·g³).
-    base
-        The base's curves: ``"shaper"``, or ``"para"`` (:func:`fit_lut_para`).
-    initial_parameters
-        Where the base's fit starts: an earlier fit's
-        :attr:`~calib.model.lut.LutDisplayModel.fit_parameters` with the same white
-        and base (for a cross-validation fold, the fit to every patch); from the
-        readings by default.
+    base, initial_parameters
+        The base's curves, ``"shaper"`` or ``"para"`` (:func:`fit_lut_para`), and where
+        its fit starts (an earlier fit's ``fit_parameters``; the readings by default).
 
     Returns
     -------
@@ -188,17 +184,16 @@ def fit_lut(
     Raises
     ------
     CalibError
-        On malformed readings, fewer than :data:`LUT_MIN_PATCHES` distinct
-        patches (the message starts "too few patches for the lut model"), a
-        white without luminance, or a bad ``grid_points``.
+        On malformed readings, fewer than :data:`LUT_MIN_PATCHES` distinct patches (the
+        message starts "too few patches for the lut model"), a white without luminance,
+        or a bad ``grid_points``.
 
     Warns
     -----
     FitWarning
-        With fewer than :data:`LUT_FEW_PATCHES` distinct patches, when the
-        matrix-shaper fit did not converge, when node values had to be
-        clipped to what the PCS encodes, or when the luminance smoothing had
-        to be raised to keep the model monotone.
+        With fewer than :data:`LUT_FEW_PATCHES` distinct patches, when the matrix-shaper
+        fit did not converge, when node values had to be clipped to what the PCS encodes,
+        or when the luminance smoothing had to be raised to keep the model monotone.
 
     Examples
     --------
@@ -222,18 +217,17 @@ def fit_lut(
     if correction.raised_for_monotony:
         notes.append("lut: luminance smoothing raised to keep the model monotone")
     encoded = encode_a2b(values, curves, grid_points)
-    if encoded.note is not None:
-        notes.append(encoded.note)
+    notes.extend([] if encoded.note is None else [encoded.note])
     for note in notes:
         warnings.warn(note, FitWarning, stacklevel=2)
+    count = shaper.parameter_count + terms.size * (interaction is not None)
     return LutDisplayModel(
         a2b=encoded.a2b,
         chad=encoded.chad,
         white_luminance_cd_m2=float(encoded.white_Y * Y_w),
         shaper=shaper,
         smoothing=correction.smoothing,
-        parameter_count=int(shaper.parameter_count + terms.size * (interaction is not None))
-        + round(correction.degrees_of_freedom),
+        parameter_count=int(count) + round(correction.degrees_of_freedom),
         notes=tuple(notes),
         interaction=interaction,
         method="lut" if base == "shaper" else f"lut-{base}",
