@@ -238,8 +238,15 @@ class CalibrationSpec:
             raise CalibError(
                 f"--calibration-accuracy {self.calibration_accuracy:g}: must be above 0"
             )
-        if self.calibration_budget < 0:
-            raise CalibError(f"--calibration-budget {self.calibration_budget}: must be 0 or more")
+        from calib.calibration.refine import REFINE_LEVELS
+
+        first_pass = len(REFINE_LEVELS) + (1 if self.black_hue > 0.0 else 0)  # + the black
+        if self.calibration_budget < first_pass:  # the curves kept are measured ones
+            raise CalibError(
+                f"--calibration-budget {self.calibration_budget}: a refinement pass reads "
+                f"{first_pass} greys through the curves (the curves kept are always "
+                f"measured ones); give {first_pass} or more (default 28, two passes)"
+            )
 
 
 def readable(text: str) -> str:

@@ -415,7 +415,7 @@ def calibration_options(function: F) -> F:
                 default=28,
                 show_default=True,
                 metavar="N",
-                help="Readings the refinement passes may take (14 a pass).",
+                help="Readings the refinement passes may take (14 a pass; at least one pass).",
             ),
             click.option(
                 "--calibration/--no-calibration",

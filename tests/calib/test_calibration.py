@@ -101,6 +101,28 @@ def test_a_bad_target_stops_the_command_before_anything_is_measured(tmp_path: Pa
     assert not list(tmp_path.iterdir())  # no journal: nothing was measured
 
 
+@pytest.mark.parametrize(
+    ("budget", "hue", "first_pass"), [(0, 0.0, 14), (13, 0.0, 14), (14, 0.5, 15)]
+)
+def test_a_budget_under_one_refinement_pass_is_refused(budget, hue, first_pass) -> None:
+    from calib.specs import CalibrationSpec
+
+    spec = CalibrationSpec(calibration=True, calibration_budget=budget, black_hue=hue)
+    with pytest.raises(
+        CalibError, match=rf"--calibration-budget {budget}: .* {first_pass} or more"
+    ):
+        spec.check()
+    CalibrationSpec(True, calibration_budget=first_pass, black_hue=hue).check()  # one pass
+
+
+def test_a_budget_of_0_stops_the_command_in_one_line(tmp_path: Path) -> None:
+    result = run_calib("calibrate", "-o", "x.icc", "--calibration-budget", "0", cwd=tmp_path)
+    assert result.returncode != 0
+    (line,) = result.stderr.strip().splitlines()
+    assert line.startswith("calib: error: --calibration-budget 0: a refinement pass reads 14")
+    assert not list(tmp_path.iterdir())  # refused before anything was measured
+
+
 # -- a whole calibration on the simulator -------------------------------------------------
 
 
