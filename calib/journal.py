@@ -305,6 +305,10 @@ def create_journal(spec: JournalSpec, *, instrument: str, keywords: dict[str, st
 def _make_room(spec: JournalSpec) -> None:
     """Remove a finished journal at the journal's path; refuse to touch an interrupted one."""
     path = spec.path
+    if not path.parent.is_dir():
+        raise CalibError(
+            f"{path}: cannot write the journal: the folder {path.parent} does not exist"
+        )
     if not path.exists():
         return
     from profiles.argyll import read_ti3

@@ -123,6 +123,15 @@ def test_a_budget_of_0_stops_the_command_in_one_line(tmp_path: Path) -> None:
     assert not list(tmp_path.iterdir())  # refused before anything was measured
 
 
+def test_an_output_in_a_folder_that_does_not_exist_is_one_line(tmp_path: Path) -> None:
+    result = run_calib("calibrate", "-o", "nowhere/x.icc", cwd=tmp_path)
+    assert result.returncode != 0
+    assert result.stderr.strip().splitlines() == [
+        "calib: error: nowhere/x.journal.ti3: cannot write the journal: "
+        "the folder nowhere does not exist"
+    ]
+
+
 # -- a whole calibration on the simulator -------------------------------------------------
 
 
