@@ -222,9 +222,9 @@ class ModelChoice:
     heldout: dict[str, NDArray[np.float64]] | None = None
     #: Each candidate's fit to every patch (the folds started from it), for the caller
     #: to use rather than fit the chosen one again, and the FitWarnings that fit gave.
-    fits: dict[str, DisplayModel] = field(default_factory=dict, repr=False)
+    fits: dict[str, DisplayModel] = field(default_factory=dict, repr=False, compare=False)
     fit_warnings: dict[str, tuple[warnings.WarningMessage, ...]] = field(
-        default_factory=dict, repr=False
+        default_factory=dict, repr=False, compare=False
     )
 
 
