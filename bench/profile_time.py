@@ -155,7 +155,7 @@ def where_the_time_goes(ti3: Path, folder: Path) -> list[str]:
     script = (
         "import collections, sys, time, warnings\n"
         "from pathlib import Path\n"
-        "import calib.model, calib.verify\n"
+        "import calib.model, calib.verify, scipy.optimize  # the fits below without the import\n"
         "from calib.calibrate import profile_file\n"
         "from calib.specs import FitSpec\n"
         "real = calib.model.fit_display_model\n"
