@@ -1,8 +1,10 @@
 """RGB → XYZ → RGB through ``calib lookup``'s Python API on LUT profiles of the simulator.
 
-Run by hand: ``.venv/bin/python bench/lookup_round_trip.py [--displays woled,crosstalk]``.
-Prints, per display, model and ICC version, the worst round trip in 16-bit codes over
-grids near black and where it is.
+Run by hand: ``.venv/bin/python bench/lookup_round_trip.py [--displays woled,crosstalk]``
+(LUT profiles fitted to simulated readings), or ``... --profiles A.icc B.icc`` (any display
+profiles). Prints, per profile and grid, the worst round trip in 16-bit codes and where it
+is, how many rows the lookup flags as not unique (``same_colour_codes``), and how many
+channels are off by more than a code without their code in the run flagged.
 """
 
 from __future__ import annotations
@@ -71,14 +73,36 @@ def grids() -> dict[str, np.ndarray]:
 
 
 def round_trip(path: Path, RGB: np.ndarray):
-    from calib.lookup import read_lookup
+    from calib.lookup import CHANNELS, read_lookup
 
     lookup = read_lookup(str(path))
     XYZ = lookup.colour.RGB_to_PCS(RGB)
     back, outside = lookup.colour.PCS_to_RGB(XYZ)
     back = np.clip(back, 0, 1)
-    off = np.abs(back - RGB).max(axis=1) * 65535.0
-    return off, back, outside
+    off = np.abs(back - RGB) * 65535.0
+    same = lookup.same_colour_codes(back)
+    missed = 0
+    for row, codes, runs in zip(off, np.round(RGB * 65535.0), same, strict=True):
+        for channel, name in enumerate(CHANNELS):
+            low, high = (runs or {}).get(name, (np.inf, -np.inf))
+            missed += row[channel] > 1.0 and not low <= codes[channel] <= high
+    flagged = sum(runs is not None for runs in same)
+    return off.max(axis=1), back, outside, flagged, missed
+
+
+def report(label: str, path: Path, chosen: dict[str, np.ndarray]) -> None:
+    for grid_name, grid in chosen.items():
+        start = time.perf_counter()
+        off, back, outside, flagged, missed = round_trip(path, grid)
+        worst = int(np.argmax(off))
+        print(
+            f"{label} {grid_name:22s} worst {off[worst]:8.2f} codes at "
+            f"{np.round(grid[worst] * 65535).astype(int)} -> {np.round(back[worst] * 65535, 1)};"
+            f" {int(np.sum(off > 1.0 + 1e-9))}/{len(grid)} > 1 code; {flagged} not unique;"
+            f" {missed} off unflagged; {int(outside.sum())} out of gamut;"
+            f" {time.perf_counter() - start:.1f} s",
+            flush=True,
+        )
 
 
 def main() -> None:
@@ -86,14 +110,19 @@ def main() -> None:
     parser.add_argument("--displays", default="woled,crosstalk")
     parser.add_argument("--models", default="lut,lut-para")
     parser.add_argument("--grids", default="")
+    parser.add_argument("--profiles", nargs="*", default=[])
     args = parser.parse_args()
+    chosen = grids()
+    if args.grids:
+        chosen = {k: v for k, v in chosen.items() if any(g in k for g in args.grids.split(","))}
+    if args.profiles:
+        for given in args.profiles:
+            report(Path(given).name, Path(given), chosen)
+        return
     from calib.model.lut import fit_lut, fit_lut_para
     from profiles.icc import write_profile
 
     root = Path(tempfile.mkdtemp())
-    chosen = grids()
-    if args.grids:
-        chosen = {k: v for k, v in chosen.items() if any(g in k for g in args.grids.split(","))}
     for name in args.displays.split(","):
         RGB, XYZ = readings(name)
         for model_name in args.models.split(","):
@@ -106,18 +135,7 @@ def main() -> None:
                     model.to_icc_profile(description=name, version=version),
                     root / f"{name}-{model_name}-v{version}.icc",
                 )
-                for grid_name, grid in chosen.items():
-                    start = time.perf_counter()
-                    off, back, outside = round_trip(path, grid)
-                    worst = int(np.argmax(off))
-                    over = int(np.sum(off > 1.0 + 1e-9))
-                    print(
-                        f"{name:9s} {model_name:8s} v{version} {grid_name:22s} worst "
-                        f"{off[worst]:8.2f} codes at {np.round(grid[worst] * 65535).astype(int)}"
-                        f" -> {np.round(back[worst] * 65535, 1)}; {over}/{len(grid)} > 1 code;"
-                        f" {int(outside.sum())} flagged; {time.perf_counter() - start:.1f} s",
-                        flush=True,
-                    )
+                report(f"{name:9s} {model_name:8s} v{version}", path, chosen)
 
 
 if __name__ == "__main__":
