@@ -158,6 +158,18 @@ class LatencyResult:
         )
 
 
+def _check_arguments(
+    dark: float, bright: float, cycles: int, stable_readings: int, tolerance: float
+) -> None:
+    """Refuse the arguments :func:`measure_latency` cannot measure with."""
+    if not (0.0 <= dark < bright <= 1.0):
+        raise LatencyError(f"need 0 <= dark < bright <= 1, got dark {dark}, bright {bright}")
+    if cycles < 1 or stable_readings < 2:
+        raise LatencyError("need cycles >= 1 and stable_readings >= 2")
+    if not 0.0 < tolerance < 0.5:
+        raise LatencyError(f"tolerance must be in (0, 0.5), got {tolerance}")
+
+
 def measure_latency(
     generator: PatternGenerator,
     meter: Colorimeter,
@@ -217,12 +229,7 @@ def measure_latency(
     drivers.base.DriverError
         From the generator or the meter.
     """
-    if not (0.0 <= dark < bright <= 1.0):
-        raise LatencyError(f"need 0 <= dark < bright <= 1, got dark {dark}, bright {bright}")
-    if cycles < 1 or stable_readings < 2:
-        raise LatencyError("need cycles >= 1 and stable_readings >= 2")
-    if not 0.0 < tolerance < 0.5:
-        raise LatencyError(f"tolerance must be in (0, 0.5), got {tolerance}")
+    _check_arguments(dark, bright, cycles, stable_readings, tolerance)
     session = SwitchSession(
         generator,
         meter,
