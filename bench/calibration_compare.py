@@ -224,9 +224,18 @@ def chart(rows: list[dict], path: Path) -> None:
                 continue
             axis.scatter(row["readings"], row["score"][key], c=colours[label],
                          marker=markers.get(row["tone"], "^"), s=36)  # fmt: skip
+            if label == "tristim":  # many seeds: the whole run as a hollow marker, unlabelled
+                whole = (row["readings"] + row.get("latency_readings", 0)
+                         + row.get("profile_readings", 0))  # fmt: skip
+                axis.scatter(whole, row["score"][key], facecolors="none", s=36,
+                             edgecolors=colours[label],
+                             marker=markers.get(row["tone"], "^"))  # fmt: skip
+                continue
             axis.annotate(row["display"], (row["readings"], row["score"][key]),
                           fontsize=7, xytext=(3, 3), textcoords="offset points")  # fmt: skip
-        axis.set_xlabel("readings for the calibration")
+        axis.set_xlabel(
+            "readings for the calibration (tristim hollow: the whole run, profile included)"
+        )
         axis.set_title(title, fontsize=10)
         axis.grid(alpha=0.3)
     handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=k) for k, c in colours.items()]
@@ -253,7 +262,7 @@ for `gamma:2.2` (technical exponent, black offset all on the output) and `-G2.4 
 BT.1886 (`dispcal.html`: 'Use "-G2.4 -f0" for BT.1886'), native luminance, `-k` left at
 its automatic default. tristim runs `calib calibrate --white 0.3127,0.3290 --tone T
 --display PRESET -o P.icc --json` on its own simulator (meter noise included) and writes
-`P.cal`, with `--seed 0`, `1` and `2` (one row each); its calibration readings are
+`P.cal`, with `--seed 0`, `1`, … (one row each); its calibration readings are
 `readings.characterisation + readings.refinement` from `--json`, the profile measured
 afterwards is shown separately.
 
@@ -261,7 +270,8 @@ The two tools do not see equally noisy readings. dispcal's fake display adds uni
 of ±0.02 X, ±0.01 Y, ±0.04 Z cd/m² at a 120.4 cd/m² white (about 0.01 % of white, and
 nothing proportional), while tristim's simulated colorimeter adds 0.2 % proportional
 Gaussian noise per component plus a 0.003 cd/m² floor, so a single white reading of it is
-off by about 0.2-0.5 ΔE2000 in chromaticity (the same seed gives the same relative errors
+off by 0.59 ΔE2000 in chromaticity on average (95th percentile 1.37; the mean of n readings
+about 0.59/√n: Monte Carlo, 20 000 draws; the same seed gives the same relative errors
 on every display, which is why some tristim rows agree across displays). dispcal's figures
 include instead the error of the fake.icc (table below), which it calibrates to.
 
@@ -376,6 +386,7 @@ Run of {dt.date.today().isoformat()}: ArgyllCMS 2.3.1, tristim at commit {commit
 takes one `colprof` run each, 3 min on an idle core, 12 min for all four two at a time on
 the shared machine).
 Raw figures: `{args.json_rel}`.
+{getattr(args, "note", "")}
 {tristim}
 How far each `fake.icc` is from its display's truth (`xicclu -ff -ia` against the simulator
 on 52 greys and 200 near-neutral colours off the chart; a floor under dispcal's figures, since
@@ -435,6 +446,7 @@ def main(argv: list[str] | None = None) -> int:
         rows, seconds, args.fake_errors = raw["rows"], raw["seconds"], raw["fake_icc_error"]
         args.commit = args.commit or raw.get("commit", "")
         args.tristim = any(r["tool"] == "tristim" for r in rows)
+        args.note = raw.get("note", "")  # e.g. which rows an earlier run measured
     else:
         with tempfile.TemporaryDirectory(prefix="calibration-compare-") as work:
             rows = collect(args, Path(work))
