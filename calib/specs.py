@@ -214,7 +214,7 @@ class CalibrationSpec:
     black_output: float = 1.0
     black_hue: float = 0.0
     calibration_accuracy: float = 0.5
-    calibration_budget: int = 28
+    calibration_budget: int = 31
 
     def target(self) -> Target:
         """Return the parsed target (a :class:`calib.errors.CalibError` for a bad one)."""
@@ -238,14 +238,14 @@ class CalibrationSpec:
             raise CalibError(
                 f"--calibration-accuracy {self.calibration_accuracy:g}: must be above 0"
             )
-        from calib.calibration.refine import REFINE_LEVELS
+        from calib.calibration.refine import FIRST_PASS_EXTRA_WHITES, REFINE_LEVELS
 
-        first_pass = len(REFINE_LEVELS) + (1 if self.black_hue > 0.0 else 0)  # + the black
+        first_pass = len(REFINE_LEVELS) + FIRST_PASS_EXTRA_WHITES + (self.black_hue > 0.0)
         if self.calibration_budget < first_pass:  # the curves kept are measured ones
             raise CalibError(
                 f"--calibration-budget {self.calibration_budget}: a refinement pass reads "
                 f"{first_pass} greys through the curves (the curves kept are always "
-                f"measured ones); give {first_pass} or more (default 28, two passes)"
+                f"measured ones); give {first_pass} or more (default 31, two passes)"
             )
 
 

@@ -26,7 +26,15 @@ if TYPE_CHECKING:
 
     from calib.model.base import XYZPredictor
 
-__all__ = ["REFINE_LEVELS", "GreyPass", "MeasureGreys", "Refinement", "refine", "sample_curves"]
+__all__ = [
+    "FIRST_PASS_EXTRA_WHITES",
+    "REFINE_LEVELS",
+    "GreyPass",
+    "MeasureGreys",
+    "Refinement",
+    "refine",
+    "sample_curves",
+]
 
 #: The grey inputs a pass measures (8-bit code values, so every link shows them exactly):
 #: 5 %, 10 %, 15 % (the dark end, where the error changes fastest) and each tenth, white
@@ -35,6 +43,14 @@ REFINE_LEVELS = tuple(
     round(v * 255) / 255
     for v in (0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.0, 1.0)
 )
+
+#: More readings of white in the first pass. The curves a pass measures come from the
+#: readings before it, so the last pass's whites check the white and the first pass's
+#: set it; and the white's chromaticity is what a meter's noise moves most (one reading
+#: of a 0.2 % meter is 0.59 ΔE2000 off on average, the mean of n about 0.59/√n). On the
+#: simulated ``ips`` display, 30 seeds: the white 0.29 mean, over 0.5 on 3 runs, with
+#: three; 0.26, over 0.5 on 1, with six (``docs/benchmarks.md``).
+FIRST_PASS_EXTRA_WHITES = 3
 
 #: Measure greys ``v`` (K,) through ``curves`` (N, 3) in pass ``index``; return XYZ (K, 3).
 MeasureGreys = Callable[["NDArray[np.float64]", "NDArray[np.float64]", int], "NDArray[np.float64]"]
@@ -133,6 +149,7 @@ def refine(
     budget: int,
     start_greys: tuple[ArrayLike, ArrayLike],
     levels: tuple[float, ...] = REFINE_LEVELS,
+    first_extra_whites: int = FIRST_PASS_EXTRA_WHITES,
     entries: int = CURVE_ENTRIES,
     native_Y_cd_m2: ArrayLike | None = None,
 ) -> Refinement:
@@ -140,7 +157,8 @@ def refine(
 
     ``start_greys`` are the code values (K, 3) and XYZ (K, 3) of greys read before (the
     characterisation's white, black and greys), which correct ``model`` from the start.
-    ``budget`` counts the readings the passes may take; a first pass needs ``len(levels)``.
+    ``budget`` counts the readings the passes may take; a first pass needs ``len(levels)``
+    and ``first_extra_whites`` more readings of white (when ``levels`` has white).
     """
     v_all = np.linspace(0.0, 1.0, entries)
     sent_all = np.asarray(start_greys[0], dtype=np.float64).reshape(-1, 3)
@@ -156,7 +174,8 @@ def refine(
 
     passes: list[GreyPass] = []
     # a black moved off the display's own is sent through the curves: it is measured too
-    todo = np.array(levels if resolved.native_black else (0.0, *levels), dtype=np.float64)
+    later = np.array(levels if resolved.native_black else (0.0, *levels), dtype=np.float64)
+    todo = np.append(later, np.ones(first_extra_whites if 1.0 in levels else 0))
     readings = 0
     while readings + len(todo) <= budget:
         XYZ = np.asarray(measure(todo, curves, len(passes) + 1), dtype=np.float64).reshape(-1, 3)
@@ -180,6 +199,7 @@ def refine(
             current.XYZ_cd_m2(sample_curves(curves, todo)),
             white,
         )
+        todo = later
         if float(np.max(moved)) < 0.5 * accuracy_dE or readings + len(todo) > budget:
             break
         curves = corrected

@@ -412,10 +412,11 @@ def calibration_options(function: F) -> F:
             click.option(
                 "--calibration-budget",
                 type=click.IntRange(min=0),
-                default=28,
+                default=31,
                 show_default=True,
                 metavar="N",
-                help="Readings the refinement passes may take (14 a pass; at least one pass).",
+                help="Readings the refinement passes may take (17 the first, 14 each later "
+                "one; at least one pass).",
             ),
             click.option(
                 "--calibration/--no-calibration",

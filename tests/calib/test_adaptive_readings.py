@@ -94,7 +94,7 @@ def test_a_calibrating_run_does_not_take_the_latency_readings(tmp_path: Path, me
         settle_time_s=None,
         verify=0,
         calibration=True,
-        calibration_budget=14,
+        calibration_budget=17,  # one pass
     )
     measured = quietly(specs)
     assert measured.adaptive is not None and measured.adaptive.reused_from_latency == 0

@@ -102,7 +102,7 @@ def test_a_bad_target_stops_the_command_before_anything_is_measured(tmp_path: Pa
 
 
 @pytest.mark.parametrize(
-    ("budget", "hue", "first_pass"), [(0, 0.0, 14), (13, 0.0, 14), (14, 0.5, 15)]
+    ("budget", "hue", "first_pass"), [(0, 0.0, 17), (16, 0.0, 17), (17, 0.5, 18)]
 )
 def test_a_budget_under_one_refinement_pass_is_refused(budget, hue, first_pass) -> None:
     from calib.specs import CalibrationSpec
@@ -119,7 +119,7 @@ def test_a_budget_of_0_stops_the_command_in_one_line(tmp_path: Path) -> None:
     result = run_calib("calibrate", "-o", "x.icc", "--calibration-budget", "0", cwd=tmp_path)
     assert result.returncode != 0
     (line,) = result.stderr.strip().splitlines()
-    assert line.startswith("calib: error: --calibration-budget 0: a refinement pass reads 14")
+    assert line.startswith("calib: error: --calibration-budget 0: a refinement pass reads 17")
     assert not list(tmp_path.iterdir())  # refused before anything was measured
 
 
@@ -180,7 +180,7 @@ def test_the_curves_bring_the_true_display_to_the_target(tmp_path: Path, preset,
     native_white = display.XYZ_cd_m2(np.ones(3))[1]
     assert XYZ[-1, 1] >= 0.97 * native_white or resolved.white_xy != (0.3127, 0.3290)
     assert calibration.readings["characterisation"] == 16
-    assert 0 < calibration.readings["refinement"] <= 28
+    assert 0 < calibration.readings["refinement"] <= 31
 
 
 def test_the_profile_carries_the_curves_and_the_cal_file_holds_them(tmp_path: Path) -> None:
