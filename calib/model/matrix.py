@@ -5,8 +5,9 @@ tone curve per channel (see :mod:`calib.model.curves`, laid out for the fit by
 :mod:`calib.model.matrix_families`). The black level is ``M · T(0)``, so it is
 represented exactly when it lies inside the cone of the primaries. The fit
 minimises CIELAB differences (relative to the measured white) with
-:func:`scipy.optimize.least_squares`, so the error it minimises is perceptual
-rather than raw XYZ.
+:func:`calib.model.solve.least_squares` (scipy's trust-region reflective method in
+numpy, so that a matrix profile does not import scipy.optimize), so the error it
+minimises is perceptual rather than raw XYZ.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from calib.model.matrix_objective import (
 )
 from calib.model.readings import reference_white
 from calib.model.remembered import remembered, remembered_fits
+from calib.model.solve import least_squares
 
 if TYPE_CHECKING:
     from profiles.icc.profile import ICCProfile
@@ -182,8 +184,6 @@ def _solve(
     differences. Bounded by :data:`MAX_FIT_EVALUATIONS` (a FitWarning and a note when
     it is reached) and :data:`MAX_FIT_SECONDS` (a CalibError).
     """
-    from scipy.optimize import least_squares
-
     deadline = time.monotonic() + MAX_FIT_SECONDS
 
     def timed(x: Vector) -> Vector:
@@ -201,10 +201,9 @@ def _solve(
         result = least_squares(
             timed,
             x0,
-            jac="2-point" if jacobian is None else timed_jacobian,
-            bounds=(lower, upper),
-            method="trf",
-            x_scale="jac",
+            lower,
+            upper,
+            None if jacobian is None else timed_jacobian,
             max_nfev=MAX_FIT_EVALUATIONS,
         )
     except ValueError as exc:  # residuals turned non-finite on the way
