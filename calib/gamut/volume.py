@@ -9,7 +9,9 @@ polytope's boundary. The boundary triangles are split where the CIELAB
 function changes from its linear toe to the cube root, and the flux is
 integrated by adaptive Gauss quadrature on triangles until the estimated
 error is below ``rtol``. Coverage uses the same integral over the
-intersection polytope (``scipy.spatial.HalfspaceIntersection``).
+intersection's boundary: each hull's triangles clipped to the other's inside. The hulls
+of the few points a matrix gamut has are found in numpy (:mod:`calib.gamut.hull`), of
+more by qhull (``scipy.spatial``), so a matrix profile's report imports no scipy.
 
 This is the report's ``"matrix"`` method.
 """
@@ -23,6 +25,7 @@ from numpy.typing import NDArray
 
 from calib.colorimetry import D50_XYZ
 from calib.gamut.cielab import EPSILON, LAB_JACOBIAN, f, f_prime
+from calib.gamut.hull import hull_triangles, intersection_boundary
 from calib.gamut.limits import GamutLimitError
 
 if TYPE_CHECKING:
@@ -146,13 +149,24 @@ def _integrate_flux(triangles: NDArray[np.float64], rtol: float) -> tuple[float,
 
 
 def _hull_triangles(vertices_XYZ: NDArray[np.float64]) -> NDArray[np.float64] | None:
-    """Outward-oriented boundary triangles of the convex hull, or None if flat."""
-    from scipy.spatial import ConvexHull, QhullError
+    """Outward-oriented boundary triangles of the convex hull, or None if flat.
 
+    Up to :data:`calib.gamut.hull.MAX_POINTS` distinct points in numpy (a matrix
+    profile's gamut), more (or points the numpy hull does not close on) by qhull.
+    """
     scale = max(float(np.abs(vertices_XYZ).max()), 1e-300)
     vertices = np.unique(np.round(vertices_XYZ / scale, 12), axis=0) * scale
     if len(vertices) < 4:
         return None
+    found = hull_triangles(vertices)
+    if found is not None:
+        return found if _enclosed_volume(found) > 1e-15 * scale**3 else None
+    return _qhull_triangles(vertices, scale)
+
+
+def _qhull_triangles(vertices: NDArray[np.float64], scale: float) -> NDArray[np.float64] | None:
+    from scipy.spatial import ConvexHull, QhullError
+
     try:
         hull = ConvexHull(vertices)
     except QhullError:
@@ -230,36 +244,6 @@ def polytope_halfspaces(vertices_XYZ: NDArray[np.float64]) -> NDArray[np.float64
     return np.asarray(ConvexHull(vertices_XYZ).equations, dtype=np.float64)
 
 
-def _intersection_vertices(
-    first_XYZ: NDArray[np.float64], second_XYZ: NDArray[np.float64]
-) -> NDArray[np.float64] | None:
-    from scipy.optimize import linprog
-    from scipy.spatial import HalfspaceIntersection, QhullError
-
-    try:
-        halfspaces = np.vstack([polytope_halfspaces(first_XYZ), polytope_halfspaces(second_XYZ)])
-    except QhullError:  # a flat polytope: no intersection volume
-        return None
-    normals, offsets = halfspaces[:, :3], halfspaces[:, 3]
-    norms = np.linalg.norm(normals, axis=1)
-    # Chebyshev centre: the deepest interior point, by linear programming.
-    result = linprog(
-        c=[0.0, 0.0, 0.0, -1.0],
-        A_ub=np.column_stack([normals, norms]),
-        b_ub=-offsets,
-        bounds=[(None, None)] * 3 + [(0.0, None)],
-        method="highs",
-    )
-    if not result.success or result.x[3] < 1e-9:
-        return None
-    try:
-        return np.asarray(
-            HalfspaceIntersection(halfspaces, result.x[:3]).intersections, dtype=np.float64
-        )
-    except QhullError:
-        return None
-
-
 def volume_Lab_polytopes_intersection(
     first_XYZ: ArrayLike, second_XYZ: ArrayLike, rtol: float = RTOL_EXACT
 ) -> float:
@@ -268,10 +252,22 @@ def volume_Lab_polytopes_intersection(
     Parameters are as for :func:`volume_Lab_polytope`; the result is in
     cubic L*a*b* units, 0 when the hulls do not overlap.
     """
-    vertices = _intersection_vertices(
-        np.asarray(first_XYZ, dtype=np.float64).reshape(-1, 3),
-        np.asarray(second_XYZ, dtype=np.float64).reshape(-1, 3),
-    )
-    if vertices is None:
+    first = _hull_triangles(np.asarray(first_XYZ, dtype=np.float64).reshape(-1, 3))
+    second = _hull_triangles(np.asarray(second_XYZ, dtype=np.float64).reshape(-1, 3))
+    if first is None or second is None:  # a flat polytope: no intersection volume
         return 0.0
-    return volume_Lab_polytope(vertices, rtol)
+    triangles = intersection_boundary(first, second)
+    scale = max(float(np.abs(first).max()), float(np.abs(second).max()))
+    if len(triangles) == 0 or _enclosed_volume(triangles) <= 1e-15 * scale**3:
+        return 0.0
+    for axis in range(3):
+        triangles = _clip_at_plane(triangles, axis, EPSILON * D50_XYZ[axis])
+    return _integrate_flux(triangles, rtol)[0]
+
+
+def _enclosed_volume(triangles: NDArray[np.float64]) -> float:
+    """The XYZ volume a closed, outward-oriented surface encloses."""
+    return float(
+        np.einsum("kd,kd->k", triangles[:, 0], np.cross(triangles[:, 1], triangles[:, 2])).sum()
+        / 6.0
+    )
