@@ -36,10 +36,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 MATRIX_MODEL = "matrix-gog"
+#: What the commands import: the matrix model's none of scipy (its fit is
+#: calib/model/solve.py, its gamut report calib/gamut/hull.py); ``auto`` scipy.spatial
+#: (the lut's inverse table, cKDTree; the lut is its choice on these files).
 IMPORTS = (
     "import calib.commands.profile, calib.calibrate, calib.fit, calib.model, calib.verify, "
-    "calib.gamut, calib.report, profiles.icc, profiles.lcms, scipy.optimize, scipy.spatial"
+    "calib.gamut, calib.report, profiles.icc, profiles.lcms"
 )
+IMPORTS_AUTO = IMPORTS + ", scipy.spatial"
 
 
 def environment(root: Path = ROOT) -> dict[str, str]:
@@ -150,12 +154,14 @@ def agreement(stem: str, out: Path, reports: dict[tuple[str, str], str]) -> list
 def where_the_time_goes(ti3: Path, folder: Path) -> list[str]:
     """One run's breakdown: start-up with the imports alone, and the fits per model."""
     lines = [
-        f"  interpreter + imports alone: {timed([sys.executable, '-c', IMPORTS], folder):.2f} s"
+        f"  interpreter + imports alone: {timed([sys.executable, '-c', IMPORTS], folder):.2f} s "
+        f"({MATRIX_MODEL}'s), {timed([sys.executable, '-c', IMPORTS_AUTO], folder):.2f} s "
+        "(auto's, with scipy.spatial)"
     ]
     script = (
         "import collections, sys, time, warnings\n"
         "from pathlib import Path\n"
-        "import calib.model, calib.verify, scipy.optimize  # the fits below without the import\n"
+        "import calib.model, calib.verify, scipy.spatial  # the times below without imports\n"
         "from calib.calibrate import profile_file\n"
         "from calib.specs import FitSpec\n"
         "real = calib.model.fit_display_model\n"
