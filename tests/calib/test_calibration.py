@@ -183,6 +183,78 @@ def test_the_curves_bring_the_true_display_to_the_target(tmp_path: Path, preset,
     assert 0 < calibration.readings["refinement"] <= 31
 
 
+class _ToeModel:
+    """A display model dark below a toe (code values under 0.035 show only its black)."""
+
+    black = np.array([0.16, 0.15, 0.29])
+    matrix = np.array([[41.2, 35.8, 18.0], [21.3, 71.5, 7.2], [1.9, 11.9, 95.0]])
+
+    def XYZ_cd_m2(self, RGB):
+        drive = np.maximum(np.asarray(RGB, dtype=np.float64) - 0.035, 0.0) / 0.965
+        return self.black + drive**2.2 @ self.matrix.T
+
+    @property
+    def white_XYZ_cd_m2(self):
+        return self.XYZ_cd_m2(np.ones(3))
+
+
+def test_the_curves_reach_the_greys_just_above_a_toe() -> None:
+    from calib.calibration.curves import curves_for
+
+    model = _ToeModel()
+    v = np.linspace(0.0, 1.0, 256)
+    XYZ = model.XYZ_cd_m2(np.repeat((0.035 + 0.965 * v**1.1)[:, None], 3, axis=1))
+    XYZ[0] = model.black
+    curves = curves_for(model, XYZ, native_black=True)
+    assert np.all(curves[0] == 0.0)
+    # each grey above black is met, those under the first tenth too: where the model is
+    # flat at an input, the inverse starts again from mid grey (started at the input
+    # itself, it stayed there, in the toe)
+    shown = model.XYZ_cd_m2(curves[1:])
+    assert np.max(np.abs(shown - XYZ[1:]) / XYZ[1:, 1:2]) < 1e-4
+    assert np.all(curves[1:26] > 0.035)
+    # a target the model cannot reach there (darker than its black) keeps the first answer
+    XYZ[1:4] = 0.5 * model.black
+    assert curves_for(model, XYZ)[1:4] == pytest.approx(np.repeat(v[1:4, None], 3, 1))
+
+
+def test_the_greys_below_the_first_level_leave_a_crushed_toe() -> None:
+    from bench.calibration_score import score_calibration
+    from calib.calibration.corrected import grey_corrected
+    from calib.calibration.curves import resolve_target
+    from calib.calibration.refine import refine, sample_curves
+    from calib.calibration.run import CHARACTERISATION_RGB, CURVE_MODEL
+    from calib.model import fit_display_model
+    from drivers.sim.display import SimulatedDisplay
+
+    display = SimulatedDisplay("crosstalk")  # the truth, as a noise-free meter reads it
+    XYZ = display.XYZ_cd_m2(CHARACTERISATION_RGB)
+    model = fit_display_model(CHARACTERISATION_RGB, XYZ, method=CURVE_MODEL)
+    grey = np.ptp(CHARACTERISATION_RGB, axis=1) == 0.0
+    greys = (CHARACTERISATION_RGB[grey], XYZ[grey])
+    target = parse_target("0.3127,0.3290", "native", "bt1886", 0.0)
+    resolved = resolve_target(grey_corrected(model, *greys), target, black_XYZ_cd_m2=XYZ[1])
+    refinement = refine(
+        model,
+        resolved,
+        measure=lambda v, curves, _: display.XYZ_cd_m2(sample_curves(curves, v)),
+        accuracy_dE=1.0,
+        budget=31,
+        start_greys=greys,
+        entries=256,
+    )
+    curves = refinement.curves
+    shown = display.XYZ_cd_m2(sample_curves(curves, np.arange(14) / 255))
+    tone_dE = np.array(score_calibration("crosstalk", curves, tone="bt1886").tone_delta_E)
+    # codes 1-12 come from the model alone (the first level read is 13), and the panel
+    # shows only its black below code 9: each code shows more than the one under it (the
+    # curves used to send codes 1-9 as they are, into the toe: tone ΔE2000 1.4-2.2 there),
+    # and from code 6 on on the white's hue (code 0 is the native black's hue, 1.78)
+    assert np.all(np.diff(shown[:, 1]) > 0.0)
+    assert np.max(tone_dE[1:13]) < 1.65
+    assert np.max(tone_dE[6:13]) < 0.3
+
+
 def test_the_profile_carries_the_curves_and_the_cal_file_holds_them(tmp_path: Path) -> None:
     _, report = _calibrated(tmp_path, "ips", tone="srgb")
     curves = report.calibration.curves
