@@ -76,7 +76,7 @@ def _flux_density(XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
 def _flux_triangles(triangles: NDArray[np.float64]) -> NDArray[np.float64]:
     """Flux of ``(0, 0, Φ)`` through each oriented triangle, shape (K,)."""
     normal_z = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])[:, 2]
-    points = np.einsum("pj,kjd->kpd", _RULE_BARYCENTRIC, triangles)
+    points = np.matmul(_RULE_BARYCENTRIC, triangles)  # (K, points, 3)
     return (_flux_density(points) @ _RULE_WEIGHTS) * normal_z / 2.0
 
 

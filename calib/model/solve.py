@@ -5,7 +5,8 @@ minimise a sum of squared CIELAB differences with some parameters bounded (the b
 shares in [0, 0.2], the curves' exponents and toes). This is the algorithm of
 :func:`scipy.optimize.least_squares` with ``method="trf"``, ``x_scale="jac"``, the
 linear loss and the exact (SVD) trust-region solver, carried over step for step
-(Branch, Coleman and Li 1999; the trust-region subproblem after Moré 1977), so the fits
+(Branch, Coleman and Li 1999; the trust-region subproblem after Moré 1977; the SVD taken
+of the Jacobian's QR factor R, the same to rounding and faster), so the fits
 reach the same optima without importing scipy.optimize, whose import alone costs about
 as much as a matrix model's whole fit. Adapted from SciPy's ``scipy/optimize/_lsq``
 (``trf.py``, ``common.py``; BSD-3-Clause, Copyright (c) 2001-2002 Enthought, Inc.
@@ -19,7 +20,7 @@ from dataclasses import dataclass
 from math import copysign
 
 import numpy as np
-from numpy.linalg import norm, svd
+from numpy.linalg import norm, qr, svd
 from numpy.typing import NDArray
 
 Vector = NDArray[np.float64]
@@ -175,9 +176,13 @@ def _trf_bounds(
         J_augmented[:m] = J * d
         J_h = J_augmented[:m]
         J_augmented[m:] = np.diag(diag_h**0.5)
-        U, s, VT = svd(J_augmented, full_matrices=False)
+        # the SVD of J_augmented by way of its R (Householder QR of [J_augmented | f],
+        # Q never formed): the same s, V and Uᵀf as scipy's full SVD, in about half the
+        # time (the fit's largest cost; m is ~1700 rows here, n 12-60 parameters)
+        R = np.asarray(qr(np.column_stack([J_augmented, f_augmented]), mode="r"))
+        U_R, s, VT = svd(R[:n, :n])
         V = VT.T
-        uf = U.T.dot(f_augmented)
+        uf = U_R.T.dot(R[:n, n])
 
         theta = max(0.995, 1 - g_norm)  # how far short of a bound a step stops
 
