@@ -242,38 +242,32 @@ def curves_for(
     """Return curves (N, 3): the code values showing each target XYZ, made non-decreasing.
 
     With ``native_black`` the first entry (black) is 0: nothing darker exists. Each entry's
-    steps start at its own input. Where the model (the base of a grey-corrected one) is
-    flat there in a channel, below its toe, no step can tell which way that channel should
-    go and the steps stay where they started (the simulated ``crosstalk`` display's codes
-    1-9 were sent as they are, into its toe, and showed its black): those start again
-    from mid grey, as :func:`grey_targets` judged them reachable from, and where they
-    reach their target from there (as closely as it asked), that is kept. Where the target
-    is out of reach the first answer stays (on a WOLED, whose model is off near black, it
+    steps start at its own input. Those that do not reach their target from there start
+    again from mid grey, as :func:`grey_targets` judged them reachable from, and where
+    they reach it from there (as closely as it asked), that is kept. Where the model is
+    flat at an input in a channel (below its toe) no step can tell which way that channel
+    should go: the simulated ``crosstalk`` display's codes 1-9 were sent as they are, into
+    its toe, and showed its black; and an entry near code 10 that the steps did not bring
+    to its target ended with one channel far above the others (red at 24.9 of 255, held
+    over codes 10-15 as the curves are non-decreasing). Where the target is
+    out of reach the first answer stays (on a WOLED, whose model is off near black, it
     was the better one).
     """
     XYZ = np.asarray(XYZ_cd_m2, dtype=np.float64)
     start = np.repeat(np.linspace(0, 1, len(XYZ))[:, None], 3, 1)
     if not native_black:  # from above the toe: a model can be flat at 0
         start = np.maximum(start, 0.05)
-    RGB, _ = invert_model(model, XYZ, start_RGB=start)
-    flat = np.flatnonzero(_flat(getattr(model, "base", model), start))
-    if len(flat):
-        again, _ = invert_model(model, XYZ[flat], start_RGB=np.full((len(flat), 3), 0.5))
-        miss = np.max(np.abs(XYZ[flat] - model.XYZ_cd_m2(again)), axis=1)
-        met = miss <= _REACHED * float(np.asarray(model.white_XYZ_cd_m2)[1])
-        RGB[flat[met]] = again[met]
+    RGB, met = invert_model(model, XYZ, start_RGB=start)
+    missed = np.flatnonzero(~met)
+    if len(missed):
+        mid = np.full((len(missed), 3), 0.5)
+        again, _ = invert_model(model, XYZ[missed], start_RGB=mid)
+        miss = np.max(np.abs(XYZ[missed] - model.XYZ_cd_m2(again)), axis=1)
+        reached = miss <= _REACHED * float(np.asarray(model.white_XYZ_cd_m2)[1])
+        RGB[missed[reached]] = again[reached]
     if native_black:
         RGB[0] = 0.0
     return np.maximum.accumulate(np.clip(RGB, 0.0, 1.0), axis=0)
-
-
-def _flat(model: XYZPredictor, RGB: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Where some channel's code value changes nothing ``model`` predicts at ``RGB`` (N, 3)."""
-    from calib.calibration.invert import jacobian
-
-    scale = float(np.asarray(model.white_XYZ_cd_m2)[1])
-    column = np.max(np.abs(jacobian(model, RGB)), axis=1)  # (N, 3): per channel
-    return np.asarray(np.any(column < 1e-9 * scale, axis=1))
 
 
 def levels_kept(curves: ArrayLike, *, bits: int = 8) -> tuple[int, int, int]:

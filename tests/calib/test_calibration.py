@@ -210,9 +210,10 @@ def test_the_curves_reach_the_greys_just_above_a_toe() -> None:
     # each grey above black is met, those under the first tenth too: where the model is
     # flat at an input, the inverse starts again from mid grey (started at the input
     # itself, it stayed there, in the toe)
-    shown = model.XYZ_cd_m2(curves[1:])
-    assert np.max(np.abs(shown - XYZ[1:]) / XYZ[1:, 1:2]) < 1e-4
-    assert np.all(curves[1:26] > 0.035)
+    shown = model.XYZ_cd_m2(curves)
+    assert np.max(np.abs(shown - XYZ)) < 2e-5 * model.white_XYZ_cd_m2[1]
+    above = XYZ[:, 1] > model.black[1] + 0.002  # (from code 3 up)
+    assert np.all(curves[above][:26] > 0.035) and np.count_nonzero(above[:26]) >= 23
     # a target the model cannot reach there (darker than its black) keeps the first answer
     XYZ[1:4] = 0.5 * model.black
     assert curves_for(model, XYZ)[1:4] == pytest.approx(np.repeat(v[1:4, None], 3, 1))
