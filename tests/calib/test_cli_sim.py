@@ -55,6 +55,19 @@ def served(*args: str) -> Iterator[tuple[subprocess.Popen[str], str]]:
                 stream.close()
 
 
+def _held_open_by_another_process(path: str) -> bool:
+    """Whether a process other than this one has ``path`` open (a file of /proc/PID/fd)."""
+    for fd_dir in Path("/proc").glob("[0-9]*/fd"):
+        if fd_dir.parent.name == str(os.getpid()):
+            continue
+        try:
+            if any(os.readlink(fd) == path for fd in fd_dir.iterdir()):
+                return True
+        except OSError:  # gone meanwhile, or not ours to read
+            continue
+    return False
+
+
 @pytest.mark.parametrize(("meter", "stop"), [("k10", signal.SIGINT), ("cr", signal.SIGTERM)])
 def test_serve_prints_the_path_answers_and_stops_cleanly(meter: str, stop: signal.Signals) -> None:
     with served("--meter", meter, "--speed", "50", "--seed", "1") as (process, path):
@@ -64,7 +77,9 @@ def test_serve_prints_the_path_answers_and_stops_cleanly(meter: str, stop: signa
         assert reading.XYZ_cd_m2[1] == pytest.approx(160.0, rel=0.02)  # ips white
         process.send_signal(stop)
         assert process.wait(EXIT_S) == 0
-        assert not os.path.exists(path)
+        # the pty is gone, unless the kernel already gave its number to another test's new
+        # pty (two workers): then another process holds it open
+        assert not os.path.exists(path) or _held_open_by_another_process(path)
 
 
 def test_serve_with_a_patch_and_a_fault() -> None:
