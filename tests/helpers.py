@@ -122,6 +122,36 @@ def run_calib_cases(
     ]
 
 
+def packages_imported_by(commands: Sequence[Sequence[str]], cwd: Path) -> set[str]:
+    """Run ``calib`` commands one after the other in a fresh interpreter (this checkout on
+    its path, no site customisation of ours); return the top-level packages it imported.
+
+    Each command must succeed (an assertion otherwise, with its stderr)."""
+    code = (
+        "import sys\n"
+        "from calib.cli import main\n"
+        f"for argv in {[list(c) for c in commands]!r}:\n"
+        "    try:\n"
+        "        main(argv)\n"
+        "    except SystemExit as exc:\n"
+        "        assert not exc.code, (argv, exc.code)\n"
+        "print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=cwd,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+        capture_output=True,
+        text=True,
+        timeout=CALIB_TIMEOUT_S,
+        stdin=subprocess.DEVNULL,
+    )
+    assert result.returncode == 0, result.stderr
+    imported = set(result.stdout.strip().splitlines()[-1].split())
+    assert {"calib", "numpy"} <= imported  # what every command imports: the list is real
+    return imported
+
+
 def require_tool(name: str) -> str:
     """Return the path of an external referee tool, or fail loudly.
 

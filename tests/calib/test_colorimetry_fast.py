@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import colour
@@ -21,9 +19,7 @@ from calib.gamut.references import (
 from calib.gamut.report import REFERENCE_VOLUMES_EXACT
 from calib.locus import LOCUS_HULL_xy
 from profiles.icc.build import matrix_adaptation_Bradford, matrix_chad_Bradford
-from tests.helpers import run_calib_in_process
-
-ROOT = Path(__file__).resolve().parents[2]
+from tests.helpers import packages_imported_by, run_calib_in_process
 
 # Sharma, Wu and Dalal (2005), table 1: pairs chosen to exercise the formula's corners.
 SHARMA_PAIRS = [
@@ -116,24 +112,8 @@ def test_calib_profile_imports_no_colour_science(tmp_path: Path) -> None:
         "calibrate", "--no-calibration", "--settle", "0.05", "-o", "p.icc", cwd=tmp_path
     )
     assert made.returncode == 0, made.stderr
-    code = (
-        "import sys\n"
-        "from calib.cli import main\n"
-        "try:\n"
-        "    main(['profile', 'p.ti3', '-o', 'q.icc', '--vs', 'srgb,rec2020,dci-p3'])\n"
-        "except SystemExit as exc:\n"
-        "    assert not exc.code, exc.code\n"
-        "print(sorted({m.split('.')[0] for m in sys.modules} & {'colour', 'matplotlib'}))\n"
+    imported = packages_imported_by(
+        [["profile", "p.ti3", "-o", "q.icc", "--vs", "srgb,rec2020,dci-p3"]], tmp_path
     )
-    result = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=tmp_path,
-        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
-        capture_output=True,
-        text=True,
-        timeout=300,
-        stdin=subprocess.DEVNULL,
-    )
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.strip().splitlines()[-1] == "[]"
+    assert not imported & {"colour", "matplotlib"}
     assert (tmp_path / "q.icc").stat().st_size > 0

@@ -8,8 +8,6 @@ and a matrix profile's ``calib profile`` (fit, profile, gamut report) imports no
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +17,8 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 from calib.gamut import hull, volume
 from calib.gamut.references import cube_corners, reference_gamut_XYZ
-from tests.helpers import run_calib_in_process
+from tests.helpers import packages_imported_by, run_calib_in_process
 
-ROOT = Path(__file__).resolve().parents[2]
 REFERENCES = ("srgb", "display-p3", "adobe-rgb", "rec2020")
 #: The quadrature's tolerance here (the report's is 1e-9, ten times the work): both
 #: ways of integrating are held to it.
@@ -145,25 +142,20 @@ def test_a_matrix_profile_imports_no_scipy(tmp_path: Path) -> None:
         "calibrate", "--no-calibration", "--settle", "0.05", "-o", "p.icc", cwd=tmp_path
     )
     assert made.returncode == 0, made.stderr
-    code = (
-        "import sys\n"
-        "from calib.cli import main\n"
-        "try:\n"
-        "    main(['profile', 'p.ti3', '--model', 'matrix-gog', '-o', 'q.icc',\n"
-        "          '--vs', 'srgb,rec2020,dci-p3'])\n"
-        "except SystemExit as exc:\n"
-        "    assert not exc.code, exc.code\n"
-        "print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))\n"
+    imported = packages_imported_by(
+        [
+            [
+                "profile",
+                "p.ti3",
+                "--model",
+                "matrix-gog",
+                "-o",
+                "q.icc",
+                "--vs",
+                "srgb,rec2020,dci-p3",
+            ]
+        ],
+        tmp_path,
     )
-    result = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=tmp_path,
-        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
-        capture_output=True,
-        text=True,
-        timeout=300,
-        stdin=subprocess.DEVNULL,
-    )
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.strip().splitlines()[-1] == "[]"
+    assert "scipy" not in imported
     assert (tmp_path / "q.icc").stat().st_size > 0

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import colour
@@ -19,9 +17,7 @@ from calib.lut3d.gamut_map import (
 )
 from calib.lut3d.spaces import SOURCE_SPACES, adaptation_to_PCS, parse_source
 from calib.lut3d.tone import eotf_inverse_ST2084, eotf_sRGB, eotf_ST2084
-from tests.helpers import run_calib_in_process
-
-ROOT = Path(__file__).resolve().parents[2]
+from tests.helpers import packages_imported_by, run_calib_in_process
 
 
 def test_the_source_spaces_are_colour_sciences() -> None:
@@ -74,26 +70,13 @@ def test_calib_lut3d_imports_no_colour_science(tmp_path: Path) -> None:
         "calibrate", "--no-calibration", "--settle", "0.05", "-o", "p.icc", cwd=tmp_path
     )
     assert made.returncode == 0, made.stderr
-    code = (
-        "import sys\n"
-        "from calib.cli import main\n"
-        "for tone in ('bt1886', 'pq:rolloff', 'srgb'):\n"
-        "    try:\n"
-        "        main(['lut3d', 'p.icc', '-o', 'o.cube', '--size', '9', '--tone', tone,\n"
-        "              '--source', 'rec2020', '--gamut', 'compress'])\n"
-        "    except SystemExit as exc:\n"
-        "        assert not exc.code, exc.code\n"
-        "print(sorted({m.split('.')[0] for m in sys.modules} & {'colour', 'matplotlib'}))\n"
+    lut3d = ["lut3d", "p.icc", "-o", "o.cube", "--size", "9", "--source", "rec2020"]
+    imported = packages_imported_by(
+        [
+            [*lut3d, "--tone", tone, "--gamut", "compress"]
+            for tone in ("bt1886", "pq:rolloff", "srgb")
+        ],
+        tmp_path,
     )
-    result = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=tmp_path,
-        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
-        capture_output=True,
-        text=True,
-        timeout=300,
-        stdin=subprocess.DEVNULL,
-    )
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.strip().splitlines()[-1] == "[]"
+    assert not imported & {"colour", "matplotlib"}
     assert (tmp_path / "o.cube").stat().st_size > 0
