@@ -317,8 +317,14 @@ def _measure_adaptive(
     from calib.estimate import adaptive_estimate
 
     runner = _runner(specs, devices, timing)
+    # a calibrating run measures its plan through curves the latency did not see
+    settled = () if specs.calibration.active else timing.settled_readings
     line = adaptive_estimate(
-        start_set(adaptive.seed), adaptive.verification, adaptive.max_patches, timing
+        start_set(adaptive.seed),
+        adaptive.verification,
+        adaptive.max_patches,
+        timing,
+        settled=[reading.RGB for reading in settled],
     )
     if line is not None:
         log.log(_notice_level(specs), "%s", line)
@@ -332,8 +338,7 @@ def _measure_adaptive(
             model=specs.fit.model,
             order_patches=runner.settle_model is not None,
             journal_name=str(specs.journal.path),
-            # a calibrating run measures its plan through curves the latency did not see
-            settled=() if specs.calibration.active else timing.settled_readings,
+            settled=settled,
         )
     return Measurements(
         plan=Plan(plan_spec, result.RGB, result.roles),

@@ -9,6 +9,7 @@ not opened yet (``--dry-run``) a nominal one per meter, stated as an assumption.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,11 +68,20 @@ def plan_estimate(RGB_in_order: NDArray[np.float64], timing: Timing) -> Measurin
 
 
 def adaptive_estimate(
-    start_RGB: NDArray[np.float64], verification: int, max_patches: int, timing: Timing
+    start_RGB: NDArray[np.float64],
+    verification: int,
+    max_patches: int,
+    timing: Timing,
+    settled: Sequence[tuple[float, float, float]] = (),
 ) -> str | None:
-    """Return the log line that announces an adaptive run (None: no reading time)."""
+    """Return the log line that announces an adaptive run (None: no reading time).
+
+    ``settled`` are the RGB of the latency measurement's settled readings that the run
+    takes for start-set patches of the same RGB (one each), so those are not counted.
+    """
     if timing.reading_time_s is None:
         return None
+    start_RGB = _without_settled(start_RGB, settled)
     per_patch_s = timing.reading_time_s + (
         timing.settle_time_s
         if timing.settle_model is None
@@ -84,6 +94,18 @@ def adaptive_estimate(
         f"{(max_patches + verification) * per_patch_s:.0f} s for the budget of {max_patches} "
         f"({per_patch_s:.2f} s a patch, longer in the dark)"
     )
+
+
+def _without_settled(
+    start_RGB: NDArray[np.float64], settled: Sequence[tuple[float, float, float]]
+) -> NDArray[np.float64]:
+    """Return ``start_RGB`` less one row for each settled reading of exactly its RGB."""
+    keep = np.ones(len(start_RGB), dtype=bool)
+    for RGB in settled:
+        match = np.flatnonzero(keep & np.all(start_RGB == np.asarray(RGB), axis=1))
+        if len(match):
+            keep[match[0]] = False
+    return start_RGB[keep]
 
 
 def nominal_estimate_line(meter: str, settle_time_s: float | None, low: int, high: int) -> str:
