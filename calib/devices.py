@@ -116,7 +116,7 @@ def _open_simulation(spec: DeviceSpec, pattern: str) -> Devices:
     from drivers.sim import make_simulation
 
     display, meter, generator = make_simulation(
-        spec.preset, seed=spec.seed, bit_depth=spec.bit_depth
+        spec.preset, seed=spec.seed, bit_depth=spec.bit_depth, meter_noise=spec.sim_noise
     )
     return Devices(generator, meter, display.clock)
 

@@ -62,7 +62,8 @@ class DeviceSpec:
     ``settle_time_s`` is what ``--settle`` gave; ``None`` asks to measure the display's
     response when the devices open (not on a resume, which keeps the journal's timing).
     ``stop_after``/``stop_kind`` make the simulated meter stop answering after that many
-    readings (the hidden ``--sim-stop-after`` option the resume tests use).
+    readings (the hidden ``--sim-stop-after`` option the resume tests use). ``sim_noise``
+    is the simulated meter's noise (``--sim-noise``, :func:`drivers.sim.presets.parse_meter_noise`).
     """
 
     meter: str = "sim"
@@ -82,6 +83,7 @@ class DeviceSpec:
     generator_timeout_s: float = 30.0
     stop_after: int | None = None
     stop_kind: str = "unplug"
+    sim_noise: str = "default"
 
     @property
     def measure_settle(self) -> bool:

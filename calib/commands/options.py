@@ -200,6 +200,17 @@ def _device_decorators() -> list[Decorator]:
         ),
         click.option("--seed", default=0, show_default=True, help="Seed of simulator and patches."),
         click.option(
+            "--sim-noise",
+            metavar="MODEL|FRACTION[,FLOOR]",
+            default="default",
+            show_default=True,
+            callback=_sim_noise,
+            help="Simulated meter's noise (with --meter sim): default (0.2 %% Gaussian per "
+            "component + 0.003 cd/m² floor), argyll-fake (dispcal -dfake's uniform ±0.02 X, "
+            "±0.01 Y, ±0.04 Z cd/m² at 120.4 cd/m², scaled to the display's white), none, or "
+            "a Gaussian FRACTION with an optional FLOOR in cd/m².",
+        ),
+        click.option(
             "--bit-depth",
             type=click.Choice(["8", "10"]),
             default="8",
@@ -207,6 +218,16 @@ def _device_decorators() -> list[Decorator]:
             callback=lambda ctx, param, value: int(value),
         ),
     ]
+
+
+def _sim_noise(ctx: click.Context, param: click.Parameter, value: str) -> str:
+    from drivers.sim.presets import parse_meter_noise
+
+    try:
+        parse_meter_noise(value)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
+    return value
 
 
 def _run_decorators() -> list[Decorator]:

@@ -10,7 +10,13 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 from drivers.base import Clock, resolve
-from drivers.sim.presets import DISPLAY_PRESETS, TONE_CURVES, DisplayPreset
+from drivers.sim.presets import (
+    DISPLAY_PRESETS,
+    TONE_CURVES,
+    DisplayPreset,
+    MeterNoise,
+    parse_meter_noise,
+)
 
 if TYPE_CHECKING:
     from drivers.sim.colorimeter import SimulatedColorimeter
@@ -28,12 +34,14 @@ __all__ = [
     "TONE_CURVES",
     "CodeValueClippedWarning",
     "DisplayPreset",
+    "MeterNoise",
     "ShownPatch",
     "SimulatedColorimeter",
     "SimulatedDisplay",
     "SimulatedPatternGenerator",
     "as_code_values",
     "make_simulation",
+    "parse_meter_noise",
     "quantise_code_values",
 ]
 
@@ -62,6 +70,7 @@ def make_simulation(
     bit_depth: int = 8,
     video_lut_bits: int = 16,
     clock: Clock | None = None,
+    meter_noise: str | MeterNoise | None = None,
     colorimeter_kwargs: Mapping[str, Any] | None = None,
     **display_kwargs: Any,
 ) -> tuple[SimulatedDisplay, SimulatedColorimeter, SimulatedPatternGenerator]:
@@ -79,8 +88,14 @@ def make_simulation(
         Output depth of the display's video LUT (the generator's ``load_video_lut``).
     clock
         Shared clock; defaults to a new :class:`SimulatedClock` starting at 0 s.
+    meter_noise
+        The colorimeter's noise: a :class:`~drivers.sim.presets.MeterNoise` or its text
+        (:func:`~drivers.sim.presets.parse_meter_noise`: ``default``, ``argyll-fake``,
+        ``none``, ``FRACTION[,FLOOR_CD_M2]``), scaled to this display's white where it is
+        relative to it; ``None`` leaves the colorimeter's defaults.
     colorimeter_kwargs
-        Further keyword arguments of :class:`SimulatedColorimeter` (noise, integration).
+        Further keyword arguments of :class:`SimulatedColorimeter` (noise, integration);
+        they win over ``meter_noise``.
     **display_kwargs
         Further keyword arguments of :class:`SimulatedDisplay` (``pipeline_delay_s``,
         ``response_time_s``, ``initial_RGB``).
@@ -114,7 +129,11 @@ def make_simulation(
         clock=shared_clock,
         **display_kwargs,
     )
-    colorimeter = SimulatedColorimeter(
-        display, seed=seed, clock=shared_clock, **dict(colorimeter_kwargs or {})
-    )
+    meter_kwargs: dict[str, Any] = {}
+    if meter_noise is not None:
+        noise = parse_meter_noise(meter_noise) if isinstance(meter_noise, str) else meter_noise
+        white_Y_cd_m2 = float(display.XYZ_cd_m2((1.0, 1.0, 1.0), through_video_lut=False)[1])
+        meter_kwargs = noise.colorimeter_kwargs(white_Y_cd_m2)
+    meter_kwargs.update(colorimeter_kwargs or {})
+    colorimeter = SimulatedColorimeter(display, seed=seed, clock=shared_clock, **meter_kwargs)
     return display, colorimeter, SimulatedPatternGenerator(display)

@@ -30,6 +30,10 @@ class SimulatedColorimeter(Closing):
     noise_floor_cd_m2
         Standard deviation of the additive noise at ``min_integration_time_s``, cd/m²; it
         falls as 1/sqrt(integration time) for longer integrations.
+    uniform_noise_cd_m2
+        Half-widths of additive uniform noise on X, Y, Z, cd/m², whatever the integration
+        time (as ArgyllCMS's fake display adds; ``argyll-fake`` of
+        :func:`drivers.sim.presets.parse_meter_noise`).
     min_integration_time_s, max_integration_time_s
         Integration time limits, s.
     warmup_drift_fraction
@@ -56,7 +60,9 @@ class SimulatedColorimeter(Closing):
     transient is biased toward the previous patch), sleeps that long on the clock,
     multiplies by the warm-up drift ``1 + f · exp(−t / τ)`` (t since construction), and
     adds independent Gaussian noise per component with standard deviation
-    ``sqrt((noise_fraction · X)² + noise_floor²)``. Negative results are clipped to 0 with a
+    ``sqrt((noise_fraction · X)² + noise_floor²)``, then uniform noise in
+    ``±uniform_noise_cd_m2`` (drawn only when it is not zero, so the Gaussian-only readings
+    of a seed stay the same). Negative results are clipped to 0 with a
     warning in the :class:`Reading`.
     """
 
@@ -69,6 +75,7 @@ class SimulatedColorimeter(Closing):
         clock: Clock | None = None,
         noise_fraction: float = 0.002,
         noise_floor_cd_m2: float = 0.003,
+        uniform_noise_cd_m2: tuple[float, float, float] = (0.0, 0.0, 0.0),
         min_integration_time_s: float = 0.2,
         max_integration_time_s: float = 3.0,
         warmup_drift_fraction: float = 0.0,
@@ -79,9 +86,12 @@ class SimulatedColorimeter(Closing):
             ("noise_fraction", noise_fraction),
             ("noise_floor_cd_m2", noise_floor_cd_m2),
             ("warmup_drift_fraction", warmup_drift_fraction),
+            *(("uniform_noise_cd_m2", float(u)) for u in uniform_noise_cd_m2),
         ):
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{label} must be finite and >= 0, got {value}")
+        if len(uniform_noise_cd_m2) != 3:
+            raise ValueError(f"uniform_noise_cd_m2 needs 3 values, got {uniform_noise_cd_m2}")
         if not (0.0 < min_integration_time_s <= max_integration_time_s < math.inf):
             raise ValueError(
                 "need 0 < min_integration_time_s <= max_integration_time_s < inf, got "
@@ -100,6 +110,7 @@ class SimulatedColorimeter(Closing):
         self._identity = f"tristim simulated colorimeter (display {display.name}, {source})"
         self.noise_fraction = float(noise_fraction)
         self.noise_floor_cd_m2 = float(noise_floor_cd_m2)
+        self.uniform_noise_cd_m2 = np.array(uniform_noise_cd_m2, dtype=float)
         self.min_integration_time_s = float(min_integration_time_s)
         self.max_integration_time_s = float(max_integration_time_s)
         self.warmup_drift_fraction = float(warmup_drift_fraction)
@@ -172,6 +183,8 @@ class SimulatedColorimeter(Closing):
         floor_cd_m2 = self.noise_floor_cd_m2 * math.sqrt(self.min_integration_time_s / time_s)
         sigma = np.sqrt((self.noise_fraction * XYZ) ** 2 + floor_cd_m2**2)
         XYZ = XYZ + sigma * self._rng.standard_normal(3)
+        if np.any(self.uniform_noise_cd_m2 > 0.0):
+            XYZ = XYZ + self.uniform_noise_cd_m2 * self._rng.uniform(-1.0, 1.0, 3)
 
         warnings: list[str] = []
         if time_s > self.min_integration_time_s:

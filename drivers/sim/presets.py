@@ -1,10 +1,22 @@
-"""Parameters of the simulated displays: primaries, tone, black, crosstalk, ABL, response."""
+"""Parameters of the simulated displays (primaries, tone, black, crosstalk, ABL, response)
+and of the simulated colorimeter's noise (:class:`MeterNoise`)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
-__all__ = ["DISPLAY_PRESETS", "TONE_CURVES", "DisplayPreset"]
+__all__ = [
+    "ARGYLL_FAKE_NOISE_CD_M2",
+    "ARGYLL_FAKE_WHITE_CD_M2",
+    "DISPLAY_PRESETS",
+    "METER_NOISE_NAMES",
+    "TONE_CURVES",
+    "DisplayPreset",
+    "MeterNoise",
+    "parse_meter_noise",
+]
 
 TONE_CURVES: tuple[str, ...] = ("gog", "bt1886")
 """Valid :attr:`DisplayPreset.tone_curve` values."""
@@ -178,3 +190,88 @@ DISPLAY_PRESETS: dict[str, DisplayPreset] = {
     ),
 }
 """Built-in simulated displays, by :attr:`DisplayPreset.name`."""
+
+
+#: ArgyllCMS's fake display (``dispcal -dfake``, dispsup.c ``disprd_fake_read_lu``) scales
+#: its profile's white to this luminance, cd/m² ...
+ARGYLL_FAKE_WHITE_CD_M2 = 120.4
+#: ... and adds uniform noise of these half-widths to X, Y, Z, cd/m² (``2·FAKE_NOISE``,
+#: ``FAKE_NOISE``, ``4·FAKE_NOISE`` with ``FAKE_NOISE`` 0.01), nothing proportional.
+ARGYLL_FAKE_NOISE_CD_M2 = (0.02, 0.01, 0.04)
+
+#: The named meter noise models of :func:`parse_meter_noise`.
+METER_NOISE_NAMES = ("default", "argyll-fake", "none")
+
+
+@dataclass(frozen=True)
+class MeterNoise:
+    """The simulated colorimeter's noise, independent of the display it reads.
+
+    Attributes
+    ----------
+    fraction
+        Standard deviation of the proportional Gaussian noise, fraction of each component.
+    floor_cd_m2
+        Standard deviation of the additive Gaussian noise at the shortest integration, cd/m².
+    uniform_of_white
+        Half-widths of additive uniform noise on X, Y, Z as fractions of the display's white
+        luminance (``argyll-fake``: ArgyllCMS's ±0.02, ±0.01, ±0.04 cd/m² at 120.4 cd/m²).
+    """
+
+    fraction: float = 0.002
+    floor_cd_m2: float = 0.003
+    uniform_of_white: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def colorimeter_kwargs(self, white_Y_cd_m2: float) -> dict[str, Any]:
+        """Return the :class:`SimulatedColorimeter` noise arguments on a display of this white.
+
+        >>> MeterNoise(0.0, 0.0, (1e-4, 0.0, 0.0)).colorimeter_kwargs(200.0)["uniform_noise_cd_m2"]
+        (0.02, 0.0, 0.0)
+        """
+        return {
+            "noise_fraction": self.fraction,
+            "noise_floor_cd_m2": self.floor_cd_m2,
+            "uniform_noise_cd_m2": tuple(u * float(white_Y_cd_m2) for u in self.uniform_of_white),
+        }
+
+
+def parse_meter_noise(text: str) -> MeterNoise:
+    """Return the meter noise ``text`` names: a model name or ``FRACTION[,FLOOR_CD_M2]``.
+
+    ``default`` is 0.2 % proportional Gaussian noise plus a 0.003 cd/m² floor; ``argyll-fake``
+    ArgyllCMS's fake display's uniform absolute noise scaled to the simulated white (no
+    Gaussian noise); ``none`` no noise at all; ``0.0005,0.001`` Gaussian noise of that
+    fraction and floor (the floor 0.003 cd/m² when left out).
+
+    >>> parse_meter_noise("0.001")
+    MeterNoise(fraction=0.001, floor_cd_m2=0.003, uniform_of_white=(0.0, 0.0, 0.0))
+    >>> parse_meter_noise("argyll-fake").uniform_of_white[1] * 120.4
+    0.01
+    >>> parse_meter_noise("loud")
+    Traceback (most recent call last):
+    ValueError: meter noise 'loud': give default, argyll-fake, none or FRACTION[,FLOOR_CD_M2]
+    """
+    name = text.strip().lower()
+    if name == "default":
+        return MeterNoise()
+    if name == "none":
+        return MeterNoise(0.0, 0.0)
+    if name == "argyll-fake":
+        u = tuple(n / ARGYLL_FAKE_WHITE_CD_M2 for n in ARGYLL_FAKE_NOISE_CD_M2)
+        return MeterNoise(0.0, 0.0, (u[0], u[1], u[2]))
+    parts = name.split(",")
+    try:
+        if len(parts) > 2:
+            raise ValueError
+        values = [float(part) for part in parts]
+    except ValueError:
+        raise ValueError(
+            f"meter noise {text!r}: give {', '.join(METER_NOISE_NAMES[:-1])}, "
+            f"{METER_NOISE_NAMES[-1]} or FRACTION[,FLOOR_CD_M2]"
+        ) from None
+    if not all(math.isfinite(v) and v >= 0.0 for v in values) or values[0] >= 1.0:
+        raise ValueError(
+            f"meter noise {text!r}: the fraction must be in [0, 1) and the floor finite "
+            "and >= 0 (cd/m²)"
+        )
+    return MeterNoise(values[0], values[1] if len(values) == 2 else MeterNoise.floor_cd_m2)
