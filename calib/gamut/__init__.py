@@ -33,12 +33,18 @@ from drivers.base import resolve
 if TYPE_CHECKING:
     from calib.gamut.coverage import polygon_intersection_area, triangle_coverage
     from calib.gamut.mesh import cube_surface_mesh, volume_Lab_mesh, volume_Lab_mesh_in_polytope
-    from calib.gamut.report import GAMUT_METHODS, format_gamut_report, gamut_report
-    from calib.gamut.volume import volume_Lab_polytope, volume_Lab_polytopes_intersection
+    from calib.gamut.report import GAMUT_METHODS, RTOL_REPORT, format_gamut_report, gamut_report
+    from calib.gamut.volume import (
+        RTOL_EXACT,
+        volume_Lab_polytope,
+        volume_Lab_polytopes_intersection,
+    )
 
 __all__ = [
     "GAMUT_METHODS",
     "REFERENCE_COLOURSPACES",
+    "RTOL_EXACT",
+    "RTOL_REPORT",
     "cube_surface_mesh",
     "format_gamut_report",
     "gamut_report",
@@ -56,6 +62,8 @@ __all__ = [
 #: Names imported on first use, as ``"module:attr"`` (see :func:`drivers.base.resolve`).
 _LAZY = {
     "GAMUT_METHODS": "calib.gamut.report:GAMUT_METHODS",
+    "RTOL_EXACT": "calib.gamut.volume:RTOL_EXACT",
+    "RTOL_REPORT": "calib.gamut.report:RTOL_REPORT",
     "cube_surface_mesh": "calib.gamut.mesh:cube_surface_mesh",
     "format_gamut_report": "calib.gamut.report:format_gamut_report",
     "gamut_report": "calib.gamut.report:gamut_report",

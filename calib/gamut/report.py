@@ -63,7 +63,7 @@ from calib.gamut.volume import RTOL_EXACT, volume_Lab_polytope, volume_Lab_polyt
 if TYPE_CHECKING:
     from profiles.lcms import Profile
 
-__all__ = ["GAMUT_METHODS", "format_gamut_report", "gamut_report"]
+__all__ = ["GAMUT_METHODS", "RTOL_REPORT", "format_gamut_report", "gamut_report"]
 
 #: Volume methods (see the module docstring).
 GAMUT_METHODS: tuple[str, ...] = ("matrix", "mesh")
@@ -228,9 +228,16 @@ REFERENCE_VOLUMES_EXACT: dict[str, float] = {
 }
 
 
+#: The report's quadrature tolerance (relative): the volumes it prints are whole cubic units
+#: of some 10⁶ and coverage is to 0.01 %; at this tolerance the integrals are off by some
+#: 1e-10 relative (against :data:`RTOL_EXACT`), and take a third of the time.
+RTOL_REPORT = 1e-7
+
+
 @functools.cache
 def _reference_volume(name: str, rtol: float) -> float:
-    if rtol == RTOL_EXACT and name in REFERENCE_VOLUMES_EXACT:
+    """A reference's volume: the stored one (at :data:`RTOL_EXACT`) for ``rtol`` no tighter."""
+    if rtol >= RTOL_EXACT and name in REFERENCE_VOLUMES_EXACT:
         return REFERENCE_VOLUMES_EXACT[name]
     return volume_Lab_polytope(reference_gamut_XYZ(name), rtol)
 
@@ -270,7 +277,7 @@ def gamut_report(
     *,
     method: str | None = None,
     points_per_edge: int = POINTS_PER_EDGE,
-    rtol: float = RTOL_EXACT,
+    rtol: float = RTOL_REPORT,
 ) -> dict[str, Any]:
     """Measure a display profile's gamut against reference colourspaces.
 
@@ -288,7 +295,8 @@ def gamut_report(
     points_per_edge
         Device-cube sampling of the mesh method.
     rtol
-        Relative tolerance of the exact method's quadrature.
+        Relative tolerance of the exact method's quadrature (the reference volumes are the
+        stored ones, at :data:`~calib.gamut.volume.RTOL_EXACT`, unless it is tighter).
 
     Returns
     -------

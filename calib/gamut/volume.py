@@ -59,25 +59,39 @@ def _triangle_rule(order: int) -> tuple[NDArray[np.float64], NDArray[np.float64]
 
 
 _RULE_BARYCENTRIC, _RULE_WEIGHTS = _triangle_rule(6)
+_DENSITY_SCALE = LAB_JACOBIAN / (D50_XYZ[0] * D50_XYZ[1])
 
 
-def _flux_density(XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``Φ`` with ``∂Φ/∂Z = |det ∂Lab/∂XYZ|``: the z-component of the flux field."""
-    t = XYZ / D50_XYZ
-    return (
-        LAB_JACOBIAN
-        * f_prime(t[..., 0])
-        * f_prime(t[..., 1])
-        * f(t[..., 2])
-        / (D50_XYZ[0] * D50_XYZ[1])
-    )
+def _flux_density(t: NDArray[np.float64], toe: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """``Φ`` with ``∂Φ/∂Z = |det ∂Lab/∂XYZ|``, at ``t = XYZ / XYZn``, shape ``(K, points, 3)``.
+
+    ``Φ = J f′(x) f′(y) f(z) / (Xn Yn)``; above the toe, where ``f = ∛t`` and ``f′ = 1 / (3
+    ∛t²)``, that is ``J ∛(z / (x y)²) / (9 Xn Yn)``: one cube root a point (the cube root is
+    most of the integral's time). The triangles with ``toe`` (K,) true, some coordinate in
+    a toe, take :mod:`calib.gamut.cielab`'s ``f`` and ``f′``.
+    """
+    x, y, z = t[..., 0], t[..., 1], t[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):  # a toe's zeros, replaced below
+        density = np.cbrt(z / np.square(x * y))
+    density *= _DENSITY_SCALE / 9.0
+    if toe.any():
+        x, y, z = x[toe], y[toe], z[toe]
+        density[toe] = f_prime(x) * f_prime(y) * f(z) * _DENSITY_SCALE
+    return density
 
 
 def _flux_triangles(triangles: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Flux of ``(0, 0, Φ)`` through each oriented triangle, shape (K,)."""
+    """Flux of ``(0, 0, Φ)`` through each oriented triangle, shape (K,).
+
+    The triangles are split at the toe planes (:func:`_clip_at_plane`): each lies on one
+    side of each (its vertices on the plane within rounding), so a triangle is in a toe when
+    its centroid is.
+    """
     normal_z = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])[:, 2]
-    points = np.matmul(_RULE_BARYCENTRIC, triangles)  # (K, points, 3)
-    return (_flux_density(points) @ _RULE_WEIGHTS) * normal_z / 2.0
+    t = triangles / D50_XYZ
+    toe = np.any(t.sum(axis=1) <= 3.0 * EPSILON, axis=-1)  # by the centroid
+    points = np.matmul(_RULE_BARYCENTRIC, t)  # (K, points, 3)
+    return (_flux_density(points, toe) @ _RULE_WEIGHTS) * normal_z / 2.0
 
 
 def _split4(triangles: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -282,6 +282,23 @@ def test_reference_profiles_against_srgb_converged(profile):
     assert srgb["relative_volume_percent"] > 140
 
 
+@pytest.mark.parametrize("profile", ["Rec709.icm", "EBU3213_PAL.icm", "ProPhoto.icm"])
+def test_report_tolerance_prints_what_the_exact_one_does(profile):
+    # the report's looser quadrature (RTOL_REPORT) against RTOL_EXACT: the same text, the
+    # floats within 1e-8 relative, the reference volumes the stored (exact) ones
+    names = ("srgb", "display-p3", "adobe-rgb", "rec2020", "dci-p3")
+    path = _reference_profile(profile)
+    report = gamut.gamut_report(path, names)
+    exact = gamut.gamut_report(path, names, rtol=gamut.RTOL_EXACT)
+    assert gamut.RTOL_REPORT > gamut.RTOL_EXACT
+    assert gamut.format_gamut_report(report) == gamut.format_gamut_report(exact)
+    assert report["volume_cubic_lab"] == pytest.approx(exact["volume_cubic_lab"], rel=1e-8)
+    for row, row_exact in zip(report["references"], exact["references"], strict=True):
+        assert row["volume_cubic_lab"] == row_exact["volume_cubic_lab"]
+        for key in ("coverage_percent", "relative_volume_percent"):
+            assert row[key] == pytest.approx(row_exact[key], rel=1e-8)
+
+
 def test_synthetic_profile_primaries_and_trc_independence():
     from profiles.icc import ParametricCurve, TabulatedCurve
 
