@@ -9,6 +9,7 @@ and the model are the same function.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -24,6 +25,7 @@ __all__ = [
     "PowerCurve",
     "ShaperCurve",
     "ToneCurve",
+    "joined_para",
     "linear_toe_derivatives",
     "linear_toe_drive",
     "shaper_derivatives",
@@ -178,23 +180,101 @@ class LinearToeCurve:
         return c + (1.0 - c) * linear_toe_drive(_clip_unit(x), self.gain, self.gamma, self.toe)
 
     def to_icc(self) -> ParametricCurve:
-        """Return the equivalent ICC ``para`` (type 3 without a black share, else 4)."""
+        """Return the ICC ``para`` (type 3 without a black share, else 4) as a profile holds it.
+
+        The parameters are s15Fixed16 numbers (what the profile stores, so it holds this
+        curve exactly), and the stored curve rises everywhere: see :func:`joined_para`.
+        """
         from profiles.icc.curves import ParametricCurve
 
         c = self.black_share
         scale = (1.0 - c) ** (1.0 / self.gamma)
         a = self.gain * scale
         b = (1.0 - self.gain) * scale
-        slope = self.toe_slope * (1.0 - c)
+        params = joined_para(self.gamma, a, b, self.toe_slope * (1.0 - c), self.toe, c)
         if c == 0.0:
-            return ParametricCurve(3, (self.gamma, a, b, slope, self.toe))
-        return ParametricCurve(4, (self.gamma, a, b, slope, self.toe, c, c))
+            return ParametricCurve(3, params[:5])
+        return ParametricCurve(4, params)
 
     def describe(self) -> str:
         return (
             f"power γ {self.gamma:.3f} with a linear toe below {self.toe:.4f} "
             f"(gain {self.gain:.4f}), black share {self.black_share:.2e}"
         )
+
+
+#: The step of an s15Fixed16Number, what an ICC ``para`` stores each parameter to.
+S15FIXED16_STEP = 1.0 / 65536.0
+
+
+def _s15Fixed16(value: float) -> float:
+    """Round ``value`` to the nearest s15Fixed16Number (as the profile writer does)."""
+    return round(value / S15FIXED16_STEP) * S15FIXED16_STEP
+
+
+#: How many s15Fixed16 steps either side of the toe and of the slope :func:`joined_para`
+#: tries.
+_JOIN_STEPS = 8
+
+
+def _power_segment(x: ArrayLike, g: float, a: float, b: float, e: float) -> NDArray[np.float64]:
+    """Return a ``para``'s (a·x + b)^g + e, the power 0 where a·x + b ≤ 0 (as a reader does)."""
+    base = a * np.asarray(x, dtype=float) + b
+    return np.where(base > 0.0, np.maximum(base, 0.0) ** g, 0.0) + e
+
+
+def _para_type4(
+    x: NDArray[np.float64],
+    g: float,
+    a: float,
+    b: float,
+    c: NDArray[np.float64],
+    d: NDArray[np.float64],
+    e: float,
+) -> NDArray[np.float64]:
+    """Evaluate type 4 ``para`` curves (f = e) of slopes ``c`` and toes ``d`` (K,) at x: (K, N)."""
+    return np.where(x >= d[:, None], _power_segment(x, g, a, b, e), c[:, None] * x + e)
+
+
+def joined_para(
+    gamma: float, a: float, b: float, slope: float, toe: float, black: float
+) -> tuple[float, float, float, float, float, float, float]:
+    """Return ``para`` type 4 parameters (g, a, b, c, d, e, f) as stored, rising at the toe.
+
+    The curve Y = (a·X + b)^g + e for X ≥ d, else c·X + f (the line of ``slope`` c and
+    f = e = ``black`` meets the power segment at the ``toe`` d) with every parameter an
+    s15Fixed16 number, as the profile stores it. Rounded each on its own, the line's
+    end moves against the power segment's start (the slope by up to 7 % on a toe at
+    its lowest bound, d = 0.001, slope 1e-4; d by 8e-6), and where the line ends above,
+    the stored curve falls at d (``crosstalk``'s fit: by 2-3 input codes' worth, so two
+    codes gave one colour). Here g, a, b and e are rounded, and of the toes and slopes
+    within :data:`_JOIN_STEPS` steps of theirs, the pair whose line ends at or below the
+    power segment's start (the stored curve non-decreasing) and that keeps the curve
+    nearest the exact line and the stored power segment near the toe.
+    """
+    g, a_q, b_q, e = (_s15Fixed16(v) for v in (gamma, a, b, black))
+    step = S15FIXED16_STEP
+    offsets = np.arange(-_JOIN_STEPS, _JOIN_STEPS + 1)
+    d_grid = (round(toe / step) + offsets) * step
+    d_grid = d_grid[d_grid > 0.0]
+    c_grid = np.maximum(round(slope / step) + offsets, 0) * step
+    d_q, c_q = (v.ravel() for v in np.meshgrid(d_grid, np.unique(c_grid)))
+    # where the line ends at or below the power segment's start, as a reader computes it
+    rises = c_q * d_q + e <= _power_segment(d_q, g, a_q, b_q, e)
+    # the fall-back: the toe rounded, the largest slope that keeps the line below
+    d_r = max(round(toe / step), 1) * step
+    top = float(_power_segment(d_r, g, a_q, b_q, e))
+    steps = math.floor(max(top - e, 0.0) / d_r / step)
+    while steps > 0 and steps * step * d_r + e > top:
+        steps -= 1
+    d_q = np.append(d_q[rises], d_r)
+    c_q = np.append(c_q[rises], steps * step)
+    x = np.unique(np.concatenate([np.linspace(0.0, d_grid[-1] + step, 257), d_q, [toe]]))
+    # against the exact curve's line and the stored power segment (what every pair shares)
+    exact = _para_type4(x, g, a_q, b_q, np.array([slope]), np.array([toe]), e)[0]
+    error = np.abs(_para_type4(x, g, a_q, b_q, c_q, d_q, e) - exact).max(axis=1)
+    best = int(np.argmin(error + 1e-3 * step * np.abs(d_q - toe)))
+    return (g, a_q, b_q, float(c_q[best]), float(d_q[best]), e, e)
 
 
 def shaper_knots(count: int = 12, power: float = 1.7) -> tuple[float, ...]:

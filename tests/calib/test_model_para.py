@@ -16,6 +16,7 @@ from calib.model.curves import LinearToeCurve
 from calib.model.matrix_families import tangent_toe
 from profiles import lcms
 from profiles.icc import ParametricCurve, read_profile
+from profiles.icc.types import read_para, write_para
 
 SRGB = LinearToeCurve(1 / 1.055, 2.4, 0.04045)
 M_SRGB_CD_M2 = 200.0 * np.array(
@@ -56,8 +57,12 @@ def test_the_icc_para_is_the_curve(black_share):
     curve = LinearToeCurve(0.93, 2.3, 0.05, black_share)
     icc = curve.to_icc()
     assert icc.function_type == (3 if black_share == 0.0 else 4)
+    # the parameters are what the profile stores (s15Fixed16): read back the same
+    assert read_para(write_para(icc)).params == icc.params
     x = np.linspace(0, 1, 4001)
-    np.testing.assert_allclose(icc.evaluate(x), curve.evaluate(x), atol=1e-12)
+    # ... so the curve to the parameters' precision (a step of 1.5e-5)
+    np.testing.assert_allclose(icc.evaluate(x), curve.evaluate(x), atol=1e-5)
+    assert np.diff(icc.evaluate(np.arange(65536) / 65535)).min() > 0.0
     assert float(curve.evaluate(0.0)) == pytest.approx(black_share)
     assert float(curve.evaluate(1.0)) == pytest.approx(1.0)
 
