@@ -1,10 +1,12 @@
-"""RGB → XYZ → RGB through ``calib lookup``'s Python API on LUT profiles of the simulator.
+"""RGB → XYZ → RGB through ``calib lookup``'s Python API on profiles of the simulator.
 
-Run by hand: ``.venv/bin/python bench/lookup_round_trip.py [--displays woled,crosstalk]``
-(LUT profiles fitted to simulated readings), or ``... --profiles A.icc B.icc`` (any display
-profiles). Prints, per profile and grid, the worst round trip in 16-bit codes and where it
-is, how many rows the lookup flags as not unique (``same_colour_codes``), and how many
-channels are off by more than a code without their code in the run flagged.
+Run by hand: ``.venv/bin/python bench/lookup_round_trip.py [--displays woled,crosstalk]
+[--models lut,lut-para,matrix-para]`` (v2 and v4 profiles of any ``--model`` fitted to
+simulated readings; the fitted tone curves printed first), or ``... --profiles A.icc
+B.icc`` (any display profiles). Prints, per profile and grid, the worst round trip in
+16-bit codes and where it is, how many rows the lookup flags as not unique
+(``same_colour_codes``), and how many channels are off by more than a code without their
+code in the run flagged.
 """
 
 from __future__ import annotations
@@ -119,17 +121,18 @@ def main() -> None:
         for given in args.profiles:
             report(Path(given).name, Path(given), chosen)
         return
-    from calib.model.lut import fit_lut, fit_lut_para
+    from calib.model import fit_display_model
     from profiles.icc import write_profile
 
     root = Path(tempfile.mkdtemp())
     for name in args.displays.split(","):
         RGB, XYZ = readings(name)
         for model_name in args.models.split(","):
-            fit = fit_lut if model_name == "lut" else fit_lut_para
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                model = fit(RGB, XYZ)
+                model = fit_display_model(RGB, XYZ, method=model_name)
+            for line in getattr(model, "describe_curves", list)():
+                print(f"{name:9s} {model_name:8s} {line}", flush=True)
             for version in (2, 4):
                 path = write_profile(
                     model.to_icc_profile(description=name, version=version),
