@@ -25,6 +25,7 @@ surface for LUT profiles. Oklab is computed from the PCS adapted to D65 (Bradfor
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -132,6 +133,81 @@ def linear_range_boundary(XYZ_to_linear: ArrayLike, low: ArrayLike, high: ArrayL
     return inside
 
 
+class _SurfaceTable:
+    """The gamut predicate of :func:`surface_table_boundary` (Oklab chroma under a table).
+
+    Called on PCS XYZ as any :data:`Inside`; :meth:`line` tests points along lines of
+    constant hue through the neutral axis for :func:`_largest_inside`, with what stays
+    the same along a line (its hue's place in the table, its chroma per unit) worked out
+    once instead of at every bisection step.
+    """
+
+    def __init__(self, table: NDArray[np.float64], L_low: float, L_high: float) -> None:
+        self.table = table
+        self.L_low, self.L_high = L_low, L_high
+        L_bins = table.shape[0]
+        self.L_centres = L_low + (np.arange(L_bins) + 0.5) * (L_high - L_low) / L_bins
+
+    def __call__(self, XYZ: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Return which PCS XYZ colours (..., 3) lie inside."""
+        lab = PCS_to_Oklab(XYZ)
+        return self._inside(
+            lab[..., 0], lab[..., 1], lab[..., 2], np.hypot(lab[..., 1], lab[..., 2])
+        )
+
+    def _hue(
+        self, a: NDArray[np.float64], b: NDArray[np.float64]
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
+        h_bins = self.table.shape[1]
+        hue = np.mod(np.arctan2(b, a), 2 * np.pi) / (2 * np.pi) * h_bins
+        j0 = np.floor(hue - 0.5).astype(int)
+        t = hue - 0.5 - j0
+        return np.mod(j0, h_bins), np.mod(j0 + 1, h_bins), t
+
+    def _limit(
+        self,
+        L: NDArray[np.float64],
+        j0: NDArray[np.intp],
+        j1: NDArray[np.intp],
+        t: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        L_bins, h_bins = self.table.shape
+        rows = np.interp(L, self.L_centres, np.arange(L_bins, dtype=np.float64))
+        i0 = np.clip(np.floor(rows).astype(int), 0, L_bins - 2)
+        u = np.clip(rows - i0, 0.0, 1.0)
+        flat = self.table.ravel()
+        below, above = i0 * h_bins, (i0 + 1) * h_bins
+        return (1 - u) * ((1 - t) * flat[below + j0] + t * flat[below + j1]) + u * (
+            (1 - t) * flat[above + j0] + t * flat[above + j1]
+        )
+
+    def _inside(
+        self,
+        L: NDArray[np.float64],
+        a: NDArray[np.float64],
+        b: NDArray[np.float64],
+        chroma: NDArray[np.float64],
+    ) -> NDArray[np.bool_]:
+        limit = self._limit(L, *self._hue(a, b))
+        in_L = (L >= self.L_low - 1e-9) & (L <= self.L_high + 1e-9)
+        return in_L & (chroma <= limit + 1e-9)
+
+    def line(
+        self, anchor_L: NDArray[np.float64], offset: NDArray[np.float64]
+    ) -> Callable[[NDArray[np.float64]], NDArray[np.bool_]]:
+        """Return the test of the points anchor + s·offset (anchor neutral at ``anchor_L``)."""
+        j0, j1, t = self._hue(offset[:, 1], offset[:, 2])
+        C = np.hypot(offset[:, 1], offset[:, 2])
+        L_offset = offset[:, 0]
+
+        def test(s: NDArray[np.float64]) -> NDArray[np.bool_]:
+            L = anchor_L + s * L_offset
+            in_L = (L >= self.L_low - 1e-9) & (L <= self.L_high + 1e-9)
+            return in_L & (s * C <= self._limit(L, j0, j1, t) + 1e-9)
+
+        return test
+
+
 def surface_table_boundary(
     RGB_to_PCS: Callable[[NDArray[np.float64]], NDArray[np.float64]],
     points_per_edge: int = 65,
@@ -160,25 +236,23 @@ def surface_table_boundary(
         if 0 < filled.sum() < L_bins:
             rows = np.arange(L_bins)
             table[:, column] = np.interp(rows, rows[filled], table[filled, column])
-    L_centres = L_low + (np.arange(L_bins) + 0.5) * (L_high - L_low) / L_bins
+    return _SurfaceTable(table, L_low, L_high)
 
-    def inside(XYZ: NDArray[np.float64]) -> NDArray[np.bool_]:
-        lab = PCS_to_Oklab(XYZ)
-        hue = np.mod(np.arctan2(lab[..., 2], lab[..., 1]), 2 * np.pi) / (2 * np.pi) * h_bins
-        j0 = np.floor(hue - 0.5).astype(int)
-        t = hue - 0.5 - j0
-        rows = np.interp(lab[..., 0], L_centres, np.arange(L_bins, dtype=np.float64))
-        i0 = np.clip(np.floor(rows).astype(int), 0, L_bins - 2)
-        u = np.clip(rows - i0, 0.0, 1.0)
-        j0, j1 = np.mod(j0, h_bins), np.mod(j0 + 1, h_bins)
-        limit = (1 - u) * ((1 - t) * table[i0, j0] + t * table[i0, j1]) + u * (
-            (1 - t) * table[i0 + 1, j0] + t * table[i0 + 1, j1]
-        )
-        chroma = np.hypot(lab[..., 1], lab[..., 2])
-        in_L = (lab[..., 0] >= L_low - 1e-9) & (lab[..., 0] <= L_high + 1e-9)
-        return in_L & (chroma <= limit + 1e-9)
 
-    return inside
+def _line_test(
+    inside: Inside, anchor_L: NDArray[np.float64], offset: NDArray[np.float64]
+) -> Callable[[NDArray[np.float64]], NDArray[np.bool_]]:
+    """Return the test of the points anchor + s·offset, the anchor neutral at ``anchor_L``."""
+    line = getattr(inside, "line", None)
+    if line is not None:
+        return cast(Callable[[NDArray[np.float64]], NDArray[np.bool_]], line(anchor_L, offset))
+    anchor = np.zeros_like(offset)
+    anchor[:, 0] = anchor_L
+
+    def test(s: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return inside(Oklab_to_PCS(anchor + s[:, None] * offset))
+
+    return test
 
 
 def _largest_inside(
@@ -195,21 +269,17 @@ def _largest_inside(
     Bisection (the gamuts are star-shaped about the neutral axis along these lines);
     ``low`` is returned where even it is outside.
     """
-    anchor = np.zeros_like(Lab)
-    anchor[:, 0] = Lab[:, 0] if anchor_L is None else anchor_L
-    offset = Lab - anchor
-
-    def ok(s: NDArray[np.float64], rows: slice | NDArray[np.bool_]) -> NDArray[np.bool_]:
-        return inside(Oklab_to_PCS(anchor[rows] + s[:, None] * offset[rows]))
-
-    low, high = low.copy(), high.copy()
-    high_inside = ok(high, slice(None))
+    anchor_L = Lab[:, 0].copy() if anchor_L is None else np.asarray(anchor_L, dtype=np.float64)
+    offset = Lab.copy()
+    offset[:, 0] -= anchor_L
+    high_inside = _line_test(inside, anchor_L, offset)(high)
     found = np.where(high_inside, high, low)
     todo = ~high_inside
     low, high = low[todo], high[todo]
+    test = _line_test(inside, anchor_L[todo], offset[todo])
     for _ in range(_BISECTION_STEPS):
         middle = 0.5 * (low + high)
-        good = ok(middle, todo)
+        good = test(middle)
         low = np.where(good, middle, low)
         high = np.where(good, high, middle)
     found[todo] = low

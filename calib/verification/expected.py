@@ -23,6 +23,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast
 from calib.errors import CalibError
+from calib.verification.lut_forward import Forward, forward_of
+from calib.verification.lut_inverse import solve
 from profiles.icc.curves import Curve
 from profiles.icc.profile import ICCProfile
 
@@ -59,22 +61,6 @@ _BISECTIONS = 30
 #: ... where interpolating its samples misses the curve by more than this in x (a
 #: hundredth of a 16-bit code), judged by the samples' slope.
 _CURVE_MISS = 1.5e-7
-
-#: Gauss-Newton steps of the numerical inverse (each a forward pass and a Jacobian).
-_INVERSE_ITERATIONS = 30
-
-#: A patch of the numerical inverse this close (ΔE*ab) has converged and stops iterating.
-_CONVERGED_DE = 1e-6
-
-#: Damping past which a Gauss-Newton step no longer moves a patch (it stops iterating).
-_GIVE_UP_DAMPING = 1e12
-
-#: A patch whose next step (inside the RGB cube) moves it less than this stops iterating:
-#: it has settled, on the cube's faces for a colour out of gamut (a 16-bit code is 1.5e-5).
-_SETTLED_STEP = 1e-7
-
-#: ... while its damping is at most this (a heavily damped step is short whatever).
-_SETTLED_DAMPING = 1e-2
 
 
 def _decoded(name: str, RGB: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -183,7 +169,9 @@ class ProfileColour:
     Matrix/TRC profiles are evaluated from their colorants and curves, and inverted
     exactly. LUT profiles (``A2B0`` with PCS XYZ) are evaluated from the tag as a CMM does
     and inverted numerically, all patches at once: damped Gauss-Newton in CIELAB from the
-    profile's ``B2A0`` (or its matrix/TRC part), kept inside the RGB cube.
+    profile's ``B2A0`` (or its matrix/TRC part), kept inside the RGB cube
+    (:mod:`calib.verification.lut_inverse`; an ``mft2`` ``A2B0`` with its exact Jacobian,
+    :mod:`calib.verification.lut_forward`).
     """
 
     def __init__(self, profile: ICCProfile, name: str = "profile") -> None:
@@ -197,6 +185,7 @@ class ProfileColour:
                 "calib verify cannot predict its colours"
             )
         self._matrix = profile.colorants_D50 if profile.is_matrix_trc else None
+        self._forward: Forward | None = None
 
     @property
     def is_lut(self) -> bool:
@@ -272,106 +261,10 @@ class ProfileColour:
         return starts
 
     def _solve(self, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Damped, box-projected Gauss-Newton on ΔE*ab, every patch at once.
-
-        Channels on a face of the RGB cube that the descent would push outward are held
-        there (an active set): a colour out of gamut settles on the faces instead of
-        bouncing off them.
-
-        A patch leaves the iteration once it has converged (its ΔE*ab under
-        :data:`_CONVERGED_DE`), its step inside the cube has shrunk under
-        :data:`_SETTLED_STEP` (a colour out of gamut settles on the cube's faces) or its
-        damping has grown past any useful step, so a large batch (a 3-D LUT's grid) costs
-        what its hard patches cost.
-        """
-        target = _Lab(XYZ)
-        RGB = RGB.copy()
-        damping = np.full(len(RGB), 1e-3)
-        active = np.arange(len(RGB))
-        Lab = _Lab(self.RGB_to_PCS(RGB))
-        jacobians = np.zeros((len(RGB), 3, 3))
-        fresh = np.zeros(len(RGB), dtype=bool)  # the Jacobian is differenced here
-        for _ in range(_INVERSE_ITERATIONS):
-            if len(active) == 0:
-                break
-            here, goal, Lab_here = RGB[active], target[active], Lab[active]
-            error = Lab_here - goal
-            cost = np.sum(error**2, axis=1)
-            stale = active[~fresh[active]]
-            if len(stale):
-                jacobians[stale] = self._jacobian(RGB[stale], Lab[stale])
-                fresh[stale] = True
-            jacobian = jacobians[active]
-            gradient = np.einsum("nki,nk->ni", jacobian, error)
-            # channels on a face of the cube that the descent pushes outward are held
-            free = ~(((here <= 0.0) & (gradient > 0.0)) | ((here >= 1.0) & (gradient < 0.0)))
-            jacobian = jacobian * free[:, None, :]
-            gradient = gradient * free
-            normal = np.einsum("nki,nkj->nij", jacobian, jacobian)
-            normal += damping[active, None, None] * np.eye(3)
-            step = np.linalg.solve(normal, -gradient[..., None])[..., 0]
-            trial = np.clip(here + step, 0.0, 1.0)
-            trial_Lab = _Lab(self.RGB_to_PCS(trial))
-            trial_cost = np.sum((trial_Lab - goal) ** 2, axis=1)
-            better = trial_cost < cost
-            RGB[active] = np.where(better[:, None], trial, here)
-            Lab[active] = np.where(better[:, None], trial_Lab, Lab_here)
-            # a step taken updates the Jacobian (Broyden); one refused with an updated
-            # Jacobian is tried again with a differenced one before the damping grows
-            moved, change = trial - here, trial_Lab - Lab_here
-            norm = np.maximum(np.sum(moved**2, axis=1), 1e-300)
-            update = change - np.einsum("nki,ni->nk", jacobians[active], moved)
-            broyden = better & (norm > 1e-24)
-            jacobians[active[broyden]] += (
-                update[broyden, :, None] * moved[broyden, None, :] / norm[broyden, None, None]
-            )
-            retry = ~better & ~fresh[active]
-            fresh[active[broyden]] = False
-            damping[active] = np.where(
-                better,
-                damping[active] * 0.3,
-                np.where(retry, damping[active], damping[active] * 10.0),
-            )
-            # a small step only counts while the damping is low (a damped step is short)
-            settled = (np.max(np.abs(trial - here), axis=1) < _SETTLED_STEP) & (
-                damping[active] <= _SETTLED_DAMPING
-            )
-            done = (
-                (np.where(better, trial_cost, cost) < _CONVERGED_DE**2)
-                | settled
-                | (damping[active] > _GIVE_UP_DAMPING)
-            )
-            active = active[~done]
-        return RGB
-
-    def _jacobian(self, RGB: NDArray[np.float64], Lab: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Return ∂Lab/∂RGB (N, 3, 3) by forward differences, inward at the cube's faces.
-
-        A step of 1e-4 first, the three channels in one forward pass; where it lands on a
-        flat stretch of the profile (16-bit tables are flat near black: several codes
-        give one colour), steps 10 and 100 times longer, so that the solver still sees
-        which way the colour moves (without them the RGB round trip of a LUT profile
-        near black is 1577 codes off, not 478).
-        """
-        count = len(RGB)
-        h = np.where(RGB > 1 - 1e-4, -1e-4, 1e-4)  # (N, 3): each channel's own step
-        moved = np.repeat(RGB[None], 3, axis=0)  # (3, N, 3): channel c moved in moved[c]
-        for channel in range(3):
-            moved[channel, :, channel] += h[:, channel]
-        columns = _Lab(self.RGB_to_PCS(moved.reshape(-1, 3))).reshape(3, count, 3)
-        jacobian = np.transpose((columns - Lab[None]) / h.T[:, :, None], (1, 2, 0))
-        for channel in range(3):
-            flat = ~np.any(jacobian[:, :, channel] != 0, axis=1)
-            for step_h in (1e-3, 1e-2):
-                if not np.any(flat):
-                    break
-                h_flat = np.where(RGB[flat, channel] > 1 - step_h, -step_h, step_h)
-                shifted = RGB[flat].copy()
-                shifted[:, channel] += h_flat
-                column = (_Lab(self.RGB_to_PCS(shifted)) - Lab[flat]) / h_flat[:, None]
-                jacobian[flat, :, channel] = column
-                flat[flat] = ~np.any(column != 0, axis=1)
-        return jacobian
+        """Return the RGB nearest (ΔE*ab) to XYZ from the starts RGB (:func:`solve`)."""
+        if self._forward is None:
+            self._forward = forward_of(self._a2b)
+        return solve(self._forward, XYZ, RGB)
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,188 @@
+"""The numerical inverse of a LUT profile: damped Newton on ΔE*ab, inside the RGB cube.
+
+Every patch at once. Each iteration takes one forward pass with its Jacobian
+(:mod:`calib.verification.lut_forward`: exact for an ``mft2`` ``A2B0``), chained with
+CIELAB's own derivative, and tries one damped Gauss-Newton step from it. Channels on a
+face of the RGB cube that the descent would push outward are held there (an active set):
+a colour out of gamut settles on the faces instead of bouncing off them.
+
+A patch leaves the iteration once it has converged (its ΔE*ab under
+:data:`CONVERGED_DE`), its step inside the cube has shrunk under :data:`SETTLED_STEP` (a
+colour out of gamut settles on the cube's faces) or its damping has grown past any useful
+step, so a large batch (a 3-D LUT's grid) costs what its hard patches cost.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from calib.colorimetry import D50_XYZ
+from calib.verification.lut_forward import Forward
+
+__all__ = ["CHUNK", "CONVERGED_DE", "ITERATIONS", "SETTLED_STEP", "Lab_and_jacobian", "solve"]
+
+#: Damped Newton steps at most (each one forward pass with its Jacobian).
+ITERATIONS = 30
+
+#: Patches solved together (their arrays stay in the processor's cache).
+CHUNK = 8192
+
+#: A patch this close (ΔE*ab) has converged and stops iterating.
+CONVERGED_DE = 1e-6
+
+#: A patch whose next step (inside the RGB cube) moves it less than this stops iterating:
+#: it has settled, on the cube's faces for a colour out of gamut (a 16-bit code is 1.5e-5).
+SETTLED_STEP = 1e-7
+
+#: ... while its damping is at most this (a heavily damped step is short whatever).
+_SETTLED_DAMPING = 1e-2
+
+#: Damping past which a step no longer moves a patch (it stops iterating).
+_GIVE_UP_DAMPING = 1e12
+
+#: The damping a patch starts with, and its factors after a step taken and one refused.
+_DAMPING = (1e-3, 0.3, 10.0)
+
+#: Longer steps (channel units) of a secant where a channel's column of the Jacobian is
+#: zero (a flat stretch of a 16-bit table near black: several codes give one colour), so
+#: that the solver still sees which way the colour moves.
+_FLAT_STEPS = (1e-3, 1e-2)
+
+_WHITE = np.asarray(D50_XYZ, dtype=np.float64)
+_EPSILON = (6.0 / 29.0) ** 3
+_KAPPA_SLOPE = 1.0 / (3.0 * (6.0 / 29.0) ** 2)
+#: ∂(L*, a*, b*)/∂(fx, fy, fz).
+_LAB_OF_F = np.array([[0.0, 116.0, 0.0], [500.0, -500.0, 0.0], [0.0, 200.0, -200.0]])
+
+
+def Lab_and_jacobian(
+    XYZ: NDArray[np.float64], XYZ_jacobian: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return CIELAB (3, N) of PCS XYZ (3, N) and ∂Lab/∂RGB (3, 3, N) from ∂XYZ/∂RGB.
+
+    CIE 15's formula with the PCS white D50, as :func:`~calib.colorimetry.XYZ_to_Lab_fast`.
+    """
+    t = XYZ / _WHITE[:, None]
+    root = np.cbrt(t)
+    linear = t > _EPSILON
+    f = np.where(linear, root, t * _KAPPA_SLOPE + 4.0 / 29.0)
+    slope = np.where(linear, 1.0 / (3.0 * np.maximum(root, 6.0 / 29.0) ** 2), _KAPPA_SLOPE)
+    Lab = np.stack([116.0 * f[1] - 16.0, 500.0 * (f[0] - f[1]), 200.0 * (f[1] - f[2])])
+    f_jacobian = XYZ_jacobian * (slope / _WHITE[:, None])[:, None, :]
+    Lab_jacobian = np.stack(
+        [
+            116.0 * f_jacobian[1],
+            500.0 * (f_jacobian[0] - f_jacobian[1]),
+            200.0 * (f_jacobian[1] - f_jacobian[2]),
+        ]
+    )
+    return Lab, Lab_jacobian
+
+
+def _unflatten(
+    forward: Forward,
+    RGB: NDArray[np.float64],
+    XYZ: NDArray[np.float64],
+    jacobian: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Replace zero columns of ∂XYZ/∂RGB by secants over :data:`_FLAT_STEPS`, inward."""
+    for channel in range(3):
+        flat = ~np.any(jacobian[:, channel] != 0, axis=0)
+        for h in _FLAT_STEPS:
+            if not np.any(flat):
+                break
+            step = np.where(RGB[channel, flat] > 1 - h, -h, h)
+            moved = RGB[:, flat].copy()
+            moved[channel] += step
+            column = (forward(moved)[0] - XYZ[:, flat]) / step
+            jacobian[:, channel, flat] = column
+            flat[flat] = ~np.any(column != 0, axis=0)
+    return jacobian
+
+
+def _evaluate(
+    forward: Forward, RGB: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    XYZ, jacobian = forward(RGB)
+    return Lab_and_jacobian(XYZ, _unflatten(forward, RGB, XYZ, jacobian))
+
+
+def _step(
+    jacobian: NDArray[np.float64], gradient: NDArray[np.float64], damping: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Return the damped Gauss-Newton steps (3, N): (JᵀJ + λI) s = −g, by Cramer's rule."""
+    a, b, c = (np.sum(jacobian[:, 0] * jacobian[:, i], axis=0) for i in range(3))
+    d, e = (np.sum(jacobian[:, 1] * jacobian[:, i], axis=0) for i in (1, 2))
+    f = np.sum(jacobian[:, 2] * jacobian[:, 2], axis=0)
+    a, d, f = a + damping, d + damping, f + damping
+    co_a, co_b, co_c = d * f - e * e, c * e - b * f, b * e - c * d
+    co_d, co_e, co_f = a * f - c * c, b * c - a * e, a * d - b * b
+    x, y, z = gradient
+    scale = -1.0 / (a * co_a + b * co_b + c * co_c)
+    return np.stack(
+        [
+            (co_a * x + co_b * y + co_c * z) * scale,
+            (co_b * x + co_d * y + co_e * z) * scale,
+            (co_c * x + co_e * y + co_f * z) * scale,
+        ]
+    )
+
+
+def solve(
+    forward: Forward, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Return the RGB (N, 3) in the cube nearest (ΔE*ab) to PCS XYZ (N, 3), from ``RGB``.
+
+    In chunks of :data:`CHUNK` patches (the arrays of one stay in the processor's cache).
+    """
+    result = np.clip(np.asarray(RGB, dtype=np.float64), 0.0, 1.0).reshape(-1, 3)
+    XYZ = np.asarray(XYZ, dtype=np.float64).reshape(-1, 3)
+    for start in range(0, len(result), CHUNK):
+        rows = slice(start, start + CHUNK)
+        found = _solve_chunk(
+            forward, np.ascontiguousarray(XYZ[rows].T), np.ascontiguousarray(result[rows].T)
+        )
+        result[rows] = found.T
+    return result
+
+
+def _solve_chunk(
+    forward: Forward, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Return the RGB (3, n) nearest to PCS XYZ (3, n) from RGB (3, n): :func:`solve`."""
+    goal = Lab_and_jacobian(XYZ, np.zeros((3, 3, XYZ.shape[1])))[0]
+    result = RGB.copy()
+    index = np.arange(RGB.shape[1])
+    here = RGB
+    Lab, jacobian = _evaluate(forward, here)
+    damping = np.full(RGB.shape[1], _DAMPING[0])
+    for _ in range(ITERATIONS):
+        if len(index) == 0:
+            break
+        error = Lab - goal
+        cost = np.sum(error**2, axis=0)
+        gradient = np.sum(jacobian * error[:, None, :], axis=0)
+        # channels on a face of the cube that the descent pushes outward are held
+        free = ~(((here <= 0.0) & (gradient > 0.0)) | ((here >= 1.0) & (gradient < 0.0)))
+        trial = np.clip(here + _step(jacobian * free[None], gradient * free, damping), 0.0, 1.0)
+        trial_Lab, trial_jacobian = _evaluate(forward, trial)
+        trial_cost = np.sum((trial_Lab - goal) ** 2, axis=0)
+        better = trial_cost < cost
+        moved = np.max(np.abs(trial - here), axis=0)
+        here = np.where(better, trial, here)
+        Lab = np.where(better, trial_Lab, Lab)
+        jacobian = np.where(better, trial_jacobian, jacobian)
+        damping = damping * np.where(better, _DAMPING[1], _DAMPING[2])
+        # a small step only counts while the damping is low (a damped step is short)
+        done = (
+            (np.where(better, trial_cost, cost) < CONVERGED_DE**2)
+            | ((moved < SETTLED_STEP) & (damping <= _SETTLED_DAMPING))
+            | (damping > _GIVE_UP_DAMPING)
+        )
+        result[:, index[done]] = here[:, done]
+        keep = ~done
+        index, here, goal, Lab = index[keep], here[:, keep], goal[:, keep], Lab[:, keep]
+        jacobian, damping = jacobian[:, :, keep], damping[keep]
+    result[:, index] = here
+    return result
