@@ -308,7 +308,12 @@ def _display_RGB(
     """
     RGB = np.empty_like(XYZ)
     known = np.zeros(len(XYZ), dtype=bool)
-    if len(nearest.XYZ):
+    if len(nearest.XYZ) == outside.sum():  # the clip's rows are the outside colours, in order
+        clipped = np.flatnonzero(outside)
+        kept = np.all(XYZ[clipped] == nearest.XYZ, axis=1)
+        known[clipped[kept]] = True
+        RGB[clipped[kept]] = nearest.RGB[kept]
+    elif len(nearest.XYZ):
         lookup = {row.tobytes(): i for i, row in enumerate(nearest.XYZ)}
         index = np.array([lookup.get(row.tobytes(), -1) for row in XYZ])
         known = index >= 0

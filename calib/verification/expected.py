@@ -15,8 +15,9 @@ white at (0.9642, 1, 0.8249), as ICC relative colorimetric transforms give it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from itertools import islice
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -213,13 +214,15 @@ class ProfileColour:
         return np.asarray(white / white[1], dtype=np.float64)
 
     def PCS_to_RGB(
-        self, XYZ: ArrayLike, tries: int | None = None
+        self, XYZ: ArrayLike, tries: int | None = None, start: ArrayLike | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Return the RGB (N, 3) that shows PCS XYZ (N, 3), clipped, and which are out of gamut.
 
         ``tries`` limits how many starting points a LUT profile's numerical inverse tries
         (``B2A0`` first; all by default): a colour known to lie outside the gamut gains
-        little from the others.
+        little from the others. ``start`` (N, 3) is a first starting point of the
+        caller's own (a neighbour's solution, say), tried before those and counted in
+        ``tries``. Matrix/TRC profiles are inverted exactly and ignore both.
         """
         XYZ = np.asarray(XYZ, dtype=np.float64).reshape(-1, 3)
         if self._a2b is None and self._matrix is not None:
@@ -234,34 +237,50 @@ class ProfileColour:
         target = _Lab(XYZ)
         RGB = np.full_like(XYZ, 0.5)
         residual = np.full(len(XYZ), np.inf)
-        for start in self._starts(XYZ)[:tries]:  # the next start only for patches still off
-            off = residual > OUT_OF_GAMUT_DE
-            if not np.any(off):
+        starts = self._starts(XYZ, None if start is None else np.asarray(start, dtype=np.float64))
+        for starting in islice(starts, tries):  # the next start only for patches still off
+            off = np.flatnonzero(residual > OUT_OF_GAMUT_DE)
+            if not len(off):
                 break
-            found = self._solve(XYZ[off], start[off])
-            error = np.linalg.norm(_Lab(self.RGB_to_PCS(found)) - target[off], axis=1)
+            found, found_Lab = self._solve(XYZ[off], starting(off))
+            error = np.linalg.norm(found_Lab - target[off], axis=1)
             better = error < residual[off]
-            RGB[np.flatnonzero(off)[better]] = found[better]
-            residual[np.flatnonzero(off)[better]] = error[better]
+            RGB[off[better]] = found[better]
+            residual[off[better]] = error[better]
         return RGB, residual > OUT_OF_GAMUT_DE
 
-    def _starts(self, XYZ: NDArray[np.float64]) -> list[NDArray[np.float64]]:
-        """Starting points of the numerical inverse: B2A0, the matrix/TRC part, mid-grey."""
-        starts = []
+    def _starts(
+        self, XYZ: NDArray[np.float64], start: NDArray[np.float64] | None
+    ) -> Iterator[Callable[[NDArray[np.intp]], NDArray[np.float64]]]:
+        """Yield the starting points of the numerical inverse, each for the rows asked.
+
+        ``start`` if given, then ``B2A0``, the matrix/TRC part, mid-grey: each only
+        worked out for the patches the ones before left off.
+        """
+        if start is not None:
+            yield lambda rows: np.clip(start.reshape(-1, 3)[rows], 0.0, 1.0)
         b2a = self.profile.tags.get("B2A0")
         if hasattr(b2a, "evaluate"):
             from profiles.icc.lut import XYZ_to_PCS_encoded
 
-            starts.append(np.clip(np.asarray(b2a.evaluate(XYZ_to_PCS_encoded(XYZ))), 0.0, 1.0))
+            yield lambda rows: np.clip(
+                np.asarray(b2a.evaluate(XYZ_to_PCS_encoded(XYZ[rows]))), 0.0, 1.0
+            )
         if self._matrix is not None:
-            linear = np.clip(XYZ @ np.linalg.inv(self._matrix).T, 0.0, 1.0)
-            curves = self.profile.curves
-            starts.append(np.stack([_curve_inverse(curves[i])(linear[:, i]) for i in range(3)], 1))
-        starts.append(np.full_like(XYZ, 0.5))
-        return starts
+            inverse = np.linalg.inv(self._matrix)
+            curves = [_curve_inverse(curve) for curve in self.profile.curves]
 
-    def _solve(self, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Return the RGB nearest (ΔE*ab) to XYZ from the starts RGB (:func:`solve`)."""
+            def matrix_start(rows: NDArray[np.intp]) -> NDArray[np.float64]:
+                linear = np.clip(XYZ[rows] @ inverse.T, 0.0, 1.0)
+                return np.stack([curves[i](linear[:, i]) for i in range(3)], axis=1)
+
+            yield matrix_start
+        yield lambda rows: np.full((len(rows), 3), 0.5)
+
+    def _solve(
+        self, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return the RGB nearest (ΔE*ab) to XYZ from the starts RGB, and its CIELAB."""
         if self._forward is None:
             self._forward = forward_of(self._a2b)
         return solve(self._forward, XYZ, RGB)

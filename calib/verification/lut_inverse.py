@@ -41,6 +41,12 @@ _SETTLED_DAMPING = 1e-2
 #: Damping past which a step no longer moves a patch (it stops iterating).
 _GIVE_UP_DAMPING = 1e12
 
+#: A patch held on a face of the cube farther than this (ΔE*ab) from its colour ...
+_FAR_DE = 0.01
+
+#: ... and stops once a step taken brings it less than this closer (ΔE*ab).
+_CREEP_DE = 1e-5
+
 #: The damping a patch starts with, and its factors after a step taken and one refused.
 _DAMPING = (1e-3, 0.3, 10.0)
 
@@ -131,28 +137,31 @@ def _step(
 
 def solve(
     forward: Forward, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Return the RGB (N, 3) in the cube nearest (ΔE*ab) to PCS XYZ (N, 3), from ``RGB``.
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return the RGB (N, 3) in the cube nearest (ΔE*ab) to PCS XYZ (N, 3), and its CIELAB.
 
-    In chunks of :data:`CHUNK` patches (the arrays of one stay in the processor's cache).
+    From ``RGB`` (N, 3); in chunks of :data:`CHUNK` patches (the arrays of one stay in
+    the processor's cache).
     """
     result = np.clip(np.asarray(RGB, dtype=np.float64), 0.0, 1.0).reshape(-1, 3)
     XYZ = np.asarray(XYZ, dtype=np.float64).reshape(-1, 3)
+    Lab = np.empty_like(result)
     for start in range(0, len(result), CHUNK):
         rows = slice(start, start + CHUNK)
-        found = _solve_chunk(
+        found, found_Lab = _solve_chunk(
             forward, np.ascontiguousarray(XYZ[rows].T), np.ascontiguousarray(result[rows].T)
         )
-        result[rows] = found.T
-    return result
+        result[rows], Lab[rows] = found.T, found_Lab.T
+    return result, Lab
 
 
 def _solve_chunk(
     forward: Forward, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Return the RGB (3, n) nearest to PCS XYZ (3, n) from RGB (3, n): :func:`solve`."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return the RGB (3, n) nearest to PCS XYZ (3, n) from RGB (3, n), and its CIELAB."""
     goal = Lab_and_jacobian(XYZ, np.zeros((3, 3, XYZ.shape[1])))[0]
     result = RGB.copy()
+    result_Lab = np.empty_like(goal)
     index = np.arange(RGB.shape[1])
     here = RGB
     Lab, jacobian = _evaluate(forward, here)
@@ -175,14 +184,26 @@ def _solve_chunk(
         jacobian = np.where(better, trial_jacobian, jacobian)
         damping = damping * np.where(better, _DAMPING[1], _DAMPING[2])
         # a small step only counts while the damping is low (a damped step is short)
+        # a patch held on a face of the cube, far from its colour (out of gamut), whose
+        # step gained almost nothing is creeping along a crease of the piecewise-affine
+        # profile: it has settled
+        crept = (
+            better
+            & ~np.all(free, axis=0)
+            & (cost > _FAR_DE**2)
+            & (np.sqrt(cost) - np.sqrt(trial_cost) < _CREEP_DE)
+        )
         done = (
             (np.where(better, trial_cost, cost) < CONVERGED_DE**2)
             | ((moved < SETTLED_STEP) & (damping <= _SETTLED_DAMPING))
             | (damping > _GIVE_UP_DAMPING)
+            | crept
         )
         result[:, index[done]] = here[:, done]
+        result_Lab[:, index[done]] = Lab[:, done]
         keep = ~done
         index, here, goal, Lab = index[keep], here[:, keep], goal[:, keep], Lab[:, keep]
         jacobian, damping = jacobian[:, :, keep], damping[keep]
     result[:, index] = here
-    return result
+    result_Lab[:, index] = Lab
+    return result, result_Lab

@@ -116,7 +116,7 @@ def test_a_channel_on_a_flat_stretch_still_moves() -> None:
     start = RGB.copy()
     start[:, 2] = 0.002  # inside the first 2 of 256 entries: no slope at all
     assert not np.any(forward(np.ascontiguousarray(start.T))[1][:, 2])
-    found = solve(forward, XYZ, start)
+    found, _ = solve(forward, XYZ, start)
     np.testing.assert_allclose(found, RGB, atol=1e-5)
 
 
