@@ -242,7 +242,7 @@ class CalibrationSpec:
             )
         from calib.calibration.refine import FIRST_PASS_EXTRA_WHITES, REFINE_LEVELS
 
-        first_pass = len(REFINE_LEVELS) + FIRST_PASS_EXTRA_WHITES + (self.black_hue > 0.0)
+        first_pass = len(REFINE_LEVELS) + FIRST_PASS_EXTRA_WHITES
         if self.calibration_budget < first_pass:  # the curves kept are measured ones
             raise CalibError(
                 f"--calibration-budget {self.calibration_budget}: a refinement pass reads "

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from calib.calibration.invert import invert_model
-from calib.calibration.targets import Target, tone_Y_cd_m2
+from calib.calibration.targets import AUTO_BLACK_HUE, Target, auto_black_hue, tone_Y_cd_m2
 from calib.errors import CalibError
 
 if TYPE_CHECKING:
@@ -140,8 +140,14 @@ def resolve_target(
         )
         luminance = peak
     native_black = True
-    if target.black_hue > 0.0:
-        black, note = _hued_black(model, black, xy, target.black_hue, luminance)
+    share = target.black_hue
+    if share == AUTO_BLACK_HUE:
+        share = auto_black_hue(float(black[1]))
+        notes.append(
+            f"black hue auto (dispcal's -k): {share:.2f} for a black of {black[1]:.3g} cd/m²"
+        )
+    if share > 0.0:
+        black, note = _hued_black(model, black, xy, share, luminance)
         native_black = note is None
         notes.append(note or "the black's hue cannot be moved: the display's own black is kept")
     if luminance <= black[1] * 1.5:

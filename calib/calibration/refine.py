@@ -140,6 +140,25 @@ def _white_scale(
     return best
 
 
+def _pass_levels(
+    levels: tuple[float, ...], first_extra_whites: int, native_black: bool
+) -> tuple[NDArray[np.float64], int]:
+    """Return a later pass's greys and the first pass's extra readings of white.
+
+    A black moved off the display's own is sent through the curves, so every pass
+    measures it too; it takes the place of one of the pass's readings of white (where
+    white is read more than once), so a pass reads as many greys either way and the
+    default budget still pays for two passes (17 + 14 readings).
+    """
+    extra = first_extra_whites if 1.0 in levels else 0
+    if native_black:
+        return np.array(levels, dtype=np.float64), extra
+    later = list(levels)
+    if later.count(1.0) > 1:
+        later.remove(1.0)
+    return np.array((0.0, *later), dtype=np.float64), extra
+
+
 def refine(
     model: XYZPredictor,
     resolved: ResolvedTarget,
@@ -173,9 +192,8 @@ def refine(
         return sample_curves(targets, v)
 
     passes: list[GreyPass] = []
-    # a black moved off the display's own is sent through the curves: it is measured too
-    later = np.array(levels if resolved.native_black else (0.0, *levels), dtype=np.float64)
-    todo = np.append(later, np.ones(first_extra_whites if 1.0 in levels else 0))
+    later, extra_whites = _pass_levels(levels, first_extra_whites, resolved.native_black)
+    todo = np.append(later, np.ones(extra_whites))
     readings = 0
     while readings + len(todo) <= budget:
         XYZ = np.asarray(measure(todo, curves, len(passes) + 1), dtype=np.float64).reshape(-1, 3)

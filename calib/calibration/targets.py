@@ -72,7 +72,9 @@ class Target:
     luminance_cd_m2: float | None
     tone: ToneTarget
     black_output: float
-    black_hue: float = 0.0  # share of the way from the native black's hue to the white's
+    #: Share of the way from the native black's hue to the white's; AUTO_BLACK_HUE (−1):
+    #: chosen from the measured black as dispcal's default ``-k`` does (auto_black_hue).
+    black_hue: float = 0.0
 
     @property
     def calibrates(self) -> bool:
@@ -89,7 +91,13 @@ class Target:
             if self.tone.kind in ("bt1886", "native")
             else f", black output {self.black_output:g}"
         )
-        hue = f", black hue {self.black_hue:g}" if self.black_hue > 0.0 else ""
+        hue = (
+            ", black hue auto"
+            if self.black_hue == AUTO_BLACK_HUE
+            else f", black hue {self.black_hue:g}"
+            if self.black_hue > 0.0
+            else ""
+        )
         return (
             f"white {self.white.label}, luminance {luminance}, tone {self.tone.label}{black}{hue}"
         )
@@ -204,14 +212,49 @@ def parse_tone(text: str) -> ToneTarget:
     )
 
 
+#: ``Target.black_hue`` for ``--black-hue auto`` (dispcal's own marker for an automatic -k).
+AUTO_BLACK_HUE = -1.0
+
+
+def parse_black_hue(text: str) -> float:
+    """Parse ``--black-hue``: a share 0..1, or ``auto`` (:data:`AUTO_BLACK_HUE`).
+
+    >>> parse_black_hue("0.3"), parse_black_hue("auto")
+    (0.3, -1.0)
+    """
+    if text.strip().lower() == "auto":
+        return AUTO_BLACK_HUE
+    try:
+        value = float(text)
+    except ValueError:
+        raise CalibError(f"--black-hue {text}: give a share 0..1 or auto") from None
+    if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+        raise CalibError(f"--black-hue {text}: must be 0..1 or auto")
+    return value
+
+
+def auto_black_hue(black_cd_m2: float) -> float:
+    """Return the black hue share dispcal's automatic ``-k`` picks for this black.
+
+    ArgyllCMS 2.3 ``dispcal.c``: r = clip((Yk − 0.02) / (0.3 − 0.02), 0, 1) with Yk the
+    measured black luminance in cd/m², K = 1 − √r: full correction for a black of
+    0.02 cd/m² or less, none from 0.3 cd/m² up (its white is not taken into account).
+
+    >>> auto_black_hue(0.01), round(auto_black_hue(0.2), 3), auto_black_hue(0.5)
+    (1.0, 0.198, 0.0)
+    """
+    share = min(max((float(black_cd_m2) - 0.02) / (0.3 - 0.02), 0.0), 1.0)
+    return 1.0 - math.sqrt(share)
+
+
 def parse_target(
     white: str, luminance: str, tone: str, black_output: float, black_hue: float = 0.0
 ) -> Target:
     """Parse and check the target options together (before anything is measured)."""
     if not (math.isfinite(black_output) and 0.0 <= black_output <= 1.0):
         raise CalibError(f"--black-output {black_output:g}: must be 0..1")
-    if not (math.isfinite(black_hue) and 0.0 <= black_hue <= 1.0):
-        raise CalibError(f"--black-hue {black_hue:g}: must be 0..1")
+    if not (math.isfinite(black_hue) and (0.0 <= black_hue <= 1.0 or black_hue == AUTO_BLACK_HUE)):
+        raise CalibError(f"--black-hue {black_hue:g}: must be 0..1 or auto")
     parsed = parse_tone(tone)
     if parsed.kind == "bt1886":
         black_output = 0.0  # ITU-R BT.1886 puts all of the black offset on the input

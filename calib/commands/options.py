@@ -230,6 +230,16 @@ def _sim_noise(ctx: click.Context, param: click.Parameter, value: str) -> str:
     return value
 
 
+def _black_hue(ctx: click.Context, param: click.Parameter, value: str) -> float:
+    from calib.calibration.targets import parse_black_hue
+    from calib.errors import CalibError
+
+    try:
+        return parse_black_hue(value)
+    except CalibError as exc:
+        raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
+
+
 def _run_decorators() -> list[Decorator]:
     return [
         click.option(
@@ -415,12 +425,13 @@ def calibration_options(function: F) -> F:
             ),
             click.option(
                 "--black-hue",
-                type=float,
-                default=0.0,
+                default="0",
                 show_default=True,
-                metavar="K",
+                metavar="K|auto",
+                callback=_black_hue,
                 help="Move the black's hue K of the way to the white's, 0..1, raising the black "
-                "as far as that needs (dispcal -k; 0 keeps the native black).",
+                "as far as that needs (dispcal -k; 0 keeps the native black; auto picks K from "
+                "the measured black as dispcal's default does: 1 at 0.02 cd/m², 0 from 0.3).",
             ),
             click.option(
                 "--calibration-accuracy",

@@ -102,7 +102,7 @@ def test_a_bad_target_stops_the_command_before_anything_is_measured(tmp_path: Pa
 
 
 @pytest.mark.parametrize(
-    ("budget", "hue", "first_pass"), [(0, 0.0, 17), (16, 0.0, 17), (17, 0.5, 18)]
+    ("budget", "hue", "first_pass"), [(0, 0.0, 17), (16, 0.0, 17), (16, 0.5, 17), (16, -1.0, 17)]
 )
 def test_a_budget_under_one_refinement_pass_is_refused(budget, hue, first_pass) -> None:
     from calib.specs import CalibrationSpec
