@@ -3,6 +3,7 @@
 Run by hand (not part of the test suite)::
 
     python bench/calibration_compare.py [--presets ips,wide] [--qualities l,m] [--no-docs]
+    python bench/calibration_compare.py --sim-noise argyll-fake --dispcal-from OLD.json
 
 For each built-in simulated display, ArgyllCMS's fake display gets a ``fake.icc`` made from
 a dense noise-free chart of it (``bench/fake_display.py``; cached, about 3 minutes of colprof
@@ -13,6 +14,12 @@ T --display PRESET`` does the same on the simulator (when ``calib calibrate --he
 ``--tone``; its readings from ``--json``: ``readings.characterisation + refinement`` for the
 calibration, ``readings.profile`` for the profile measured afterwards). Every ``.cal`` is
 scored on the true display by ``bench/calibration_score.py`` (the same scorer for both).
+
+``--sim-noise MODEL`` (repeatable) runs tristim with that simulated meter noise
+(``calib calibrate --sim-noise``; ``argyll-fake`` is the fake display's own uniform noise,
+scaled to the simulated white); ``--dispcal-from RAW.json`` reuses an earlier run's dispcal
+and uncalibrated rows and fake.icc errors (they do not depend on tristim) and runs only
+tristim, without building the fake displays.
 
 Writes the table into ``docs/benchmarks.md`` (section "Calibration (dispcal)"), the chart
 ``docs/calibration_benchmark.png`` and the raw figures as
@@ -25,6 +32,7 @@ import argparse
 import datetime as dt
 import json
 import os
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -86,13 +94,18 @@ def _row(preset: str, tone: str, tool: str, quality: str, score: CalibrationScor
             **more, "score": score.to_dict()}  # fmt: skip
 
 
-def run_tristim(preset: str, tone: str, work: Path, seed: int) -> dict[str, object]:
-    """Run ``calib calibrate`` on the simulator (its meter noise by ``seed``); score the .cal."""
+def run_tristim(
+    preset: str, tone: str, work: Path, seed: int, noise: str = "default", *more: str
+) -> dict[str, object]:
+    """Run ``calib calibrate`` on the simulator (its meter noise by ``seed``); score the .cal.
+
+    ``noise`` is ``--sim-noise``; ``more`` further options (e.g. ``--black-hue``)."""
     work.mkdir(parents=True, exist_ok=True)
     profile = work / f"{preset}.icc"
     command = [
         sys.executable, "-m", "calib", "calibrate", "--white", WHITE_ARG, "--tone", tone,
         "--display", preset, "--seed", str(seed), "-o", str(profile), "--json",
+        "--sim-noise", noise, *more,
     ]  # fmt: skip
     start = time.perf_counter()
     result = subprocess.run(
@@ -108,8 +121,8 @@ def run_tristim(preset: str, tone: str, work: Path, seed: int) -> dict[str, obje
     score = score_cal_file(preset, profile.with_suffix(".cal"), D65_XY, tone)
     return _row(preset, tone, "tristim", f"s{seed}", score, readings=readings,
                 profile_readings=profile_readings, latency_readings=latency_readings,
-                phases=phases, seconds=round(seconds, 1),
-                met=report["calibration"].get("met"))  # fmt: skip
+                phases=phases, seconds=round(seconds, 1), noise=noise,
+                options=" ".join(more), met=report["calibration"].get("met"))  # fmt: skip
 
 
 def run_argyll(
@@ -128,26 +141,46 @@ def _jobs(args: argparse.Namespace, work: Path, fakes: dict[str, Path]) -> list[
     jobs: list[tuple] = []
     for preset in args.presets:
         for tone in args.tones:
-            for quality in args.qualities:
+            for quality in args.qualities if fakes else ():
                 where = work / f"{preset}-{tone.replace(':', '')}-q{quality}"
                 jobs.append(
                     (run_argyll, preset, tone, quality, fakes[preset], where, args.cache_dir)
                 )
-            for seed in args.seeds if args.tristim else ():
-                where = work / f"tristim-{preset}-{tone.replace(':', '')}-s{seed}"
-                jobs.append((run_tristim, preset, tone, where, seed))
+            for noise in args.sim_noise if args.tristim else ():
+                for seed in args.seeds:
+                    name = f"tristim-{preset}-{tone.replace(':', '')}-{noise}-s{seed}"
+                    where = work / name.replace(",", "_")
+                    jobs.append((run_tristim, preset, tone, where, seed, noise, *args.calib_args))
     return jobs
 
 
+def _reused_rows(args: argparse.Namespace) -> list[dict]:
+    """Return the dispcal and uncalibrated rows of ``--dispcal-from`` for these displays."""
+    raw = json.loads(args.dispcal_from.read_text())
+    args.fake_errors = {p: raw["fake_icc_error"][p] for p in args.presets}
+    args.dispcal_commit = raw.get("commit", "")
+    return [
+        r for r in raw["rows"]
+        if r["tool"] in ("dispcal", "none") and r["display"] in args.presets
+        and r["tone"] in args.tones
+    ]  # fmt: skip
+
+
 def collect(args: argparse.Namespace, work: Path) -> list[dict]:
-    """Build the fake displays, run every tool on every display and target; the rows."""
+    """Build the fake displays, run every tool on every display and target; the rows.
+
+    With ``--dispcal-from`` only tristim runs; the other rows are the earlier run's."""
     identity = np.repeat(np.linspace(0.0, 1.0, 256)[:, None], 3, axis=1)
-    shim_library(args.cache_dir)
     with ThreadPoolExecutor(args.jobs) as pool:
-        fakes = dict(zip(args.presets, pool.map(
-            lambda p: make_fake_icc(p, args.cache_dir), args.presets)))  # fmt: skip
-        print(f"fake.icc ready ({time.perf_counter() - START:.0f} s)", file=sys.stderr)
-        args.fake_errors = {p: fake_icc_error(p, fakes[p]) for p in args.presets}
+        if args.dispcal_from is not None:
+            reused, fakes = _reused_rows(args), {}
+        else:
+            reused = []
+            shim_library(args.cache_dir)
+            fakes = dict(zip(args.presets, pool.map(
+                lambda p: make_fake_icc(p, args.cache_dir), args.presets)))  # fmt: skip
+            print(f"fake.icc ready ({time.perf_counter() - START:.0f} s)", file=sys.stderr)
+            args.fake_errors = {p: fake_icc_error(p, fakes[p]) for p in args.presets}
         jobs = _jobs(args, work, fakes)
         futures = [pool.submit(job[0], *job[1:]) for job in jobs]
         rows = []
@@ -155,7 +188,9 @@ def collect(args: argparse.Namespace, work: Path) -> list[dict]:
             try:
                 rows.append(future.result())
             except (subprocess.SubprocessError, KeyError, ValueError, OSError) as error:
-                print(f"{job[0].__name__} {job[1:4]} failed: {error}", file=sys.stderr)
+                print(f"{job[0].__name__} {job[1:]} failed: {error}", file=sys.stderr)
+    if reused:
+        return reused + rows
     for preset in args.presets:
         for tone in args.tones:
             rows.append(_row(preset, tone, "none", "", score_calibration(
@@ -163,11 +198,20 @@ def collect(args: argparse.Namespace, work: Path) -> list[dict]:
     return rows
 
 
+def _variant(row: dict) -> str:
+    """Return what a tristim row ran with beyond the defaults ("" for the defaults)."""
+    parts = [row.get("options", "")]
+    if row.get("noise", "default") != "default":
+        parts.insert(0, f"noise {row['noise']}")
+    return ", ".join(p for p in parts if p)
+
+
 def _label(row: dict) -> str:
     if row["tool"] == "dispcal":
         return f"dispcal -q{row['quality']}"
     if row["tool"] == "tristim":
-        return f"tristim seed {row['quality'][1:]}"
+        variant = _variant(row)
+        return f"tristim {variant + ', ' if variant else ''}seed {row['quality'][1:]}"
     return "uncalibrated"
 
 
@@ -196,12 +240,27 @@ HEADER = [
 ORDER = {"none": 0, "dispcal": 1, "tristim": 2}
 
 
+def _order(row: dict) -> tuple:
+    return (row["display"], row["tone"], ORDER[row["tool"]], _variant(row),
+            int(row["quality"][1:]) if row["tool"] == "tristim" else row["quality"])  # fmt: skip
+
+
 def table(rows: list[dict]) -> str:
     """Return the Markdown table, rows by display, target, tool."""
-    rows = sorted(rows, key=lambda r: (r["display"], r["tone"], ORDER[r["tool"]], r["quality"]))
+    rows = sorted(rows, key=_order)
     lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
     lines += ["| " + " | ".join(_cells(r)) + " |" for r in rows]
     return "\n".join(lines)
+
+
+EXTRA_COLOURS = ("tab:green", "tab:purple", "tab:brown", "tab:olive")
+
+
+def _chart_label(row: dict) -> str:
+    if row["tool"] != "tristim":
+        return _label(row)
+    variant = _variant(row)
+    return f"tristim ({variant})" if variant else "tristim"
 
 
 def chart(rows: list[dict], path: Path) -> None:
@@ -219,12 +278,15 @@ def chart(rows: list[dict], path: Path) -> None:
         (axes[1], "grey_balance_mean", "grey balance ΔC*ab mean (greys ≥ 1 % of white)"),
     ):
         for row in rows:
-            label = "tristim" if row["tool"] == "tristim" else _label(row)
+            label = _chart_label(row)
+            if row["tool"] == "tristim":
+                colours.setdefault(label, EXTRA_COLOURS[(len(colours) - 3) % len(EXTRA_COLOURS)])
             if label not in colours:
                 continue
             axis.scatter(row["readings"], row["score"][key], c=colours[label],
                          marker=markers.get(row["tone"], "^"), s=36)  # fmt: skip
-            if label == "tristim":  # many seeds: the whole run as a hollow marker, unlabelled
+            # many seeds: tristim's whole run as a hollow marker, unlabelled
+            if label.startswith("tristim"):
                 whole = (row["readings"] + row.get("latency_readings", 0)
                          + row.get("profile_readings", 0))  # fmt: skip
                 axis.scatter(whole, row["score"][key], facecolors="none", s=36,
@@ -238,7 +300,8 @@ def chart(rows: list[dict], path: Path) -> None:
         )
         axis.set_title(title, fontsize=10)
         axis.grid(alpha=0.3)
-    handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=k) for k, c in colours.items()]
+    handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=k) for k, c in colours.items()
+               if any(_chart_label(r) == k for r in rows)]  # fmt: skip
     handles += [plt.Line2D([], [], color="grey", marker=m, ls="", label=t)
                 for t, m in markers.items()]  # fmt: skip
     axes[0].legend(handles=handles, fontsize=8)
@@ -350,6 +413,48 @@ def goals(rows: list[dict]) -> str:
     return "\n".join(lines) if len(lines) > 2 else ""
 
 
+SUMMARY_FIGURES = (
+    ("white_delta_E", "white ΔE00"),
+    ("grey_balance_max", "grey ΔC* max"),
+    ("tone_delta_E_max", "tone ΔE00 max"),
+    ("tone_delta_E_mean", "tone ΔE00 mean"),
+)
+
+
+def summary(rows: list[dict]) -> str:
+    """Return, per display, target and tristim variant, each figure's range over the seeds
+    against ``dispcal -qm``'s, with how many seeds are within it + 0.05 (or "")."""
+    groups: dict[tuple[str, str, str], list[dict]] = {}
+    reference: dict[tuple[str, str, str], dict] = {}
+    for row in rows:
+        if row["tool"] == "tristim":
+            groups.setdefault((row["display"], row["tone"], _variant(row)), []).append(row)
+        elif row["tool"] == "dispcal":
+            reference[(row["display"], row["tone"], row["quality"])] = row
+    header = ["display", "tone", "tristim", "seeds"]
+    header += [f"{name}: tristim / -qm (within)" for _, name in SUMMARY_FIGURES]
+    header += ["whole run readings / -ql"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for (display, tone, variant), ours in sorted(groups.items()):
+        medium = reference.get((display, tone, "m"))
+        low = reference.get((display, tone, "l"))
+        if medium is None or low is None:
+            continue
+        cells = [display, tone, variant or "defaults", str(len(ours))]
+        for key, _ in SUMMARY_FIGURES:
+            values = [r["score"][key] for r in ours]
+            within = sum(v <= medium["score"][key] + GOAL_MARGIN for v in values)
+            cells.append(
+                f"{min(values):.2f}–{max(values):.2f} / {medium['score'][key]:.2f} "
+                f"({within}/{len(values)})"
+            )
+        totals = [r.get("latency_readings", 0) + r["readings"] + r.get("profile_readings", 0)
+                  for r in ours]  # fmt: skip
+        cells.append(f"{min(totals)}–{max(totals)} / {low['readings']}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) if len(lines) > 2 else ""
+
+
 def write_section(text: str, doc: Path = DOC) -> None:
     """Put ``text`` (starting with the section heading) into ``doc``, replacing an old one."""
     old = doc.read_text(encoding="utf-8")
@@ -360,6 +465,20 @@ def write_section(text: str, doc: Path = DOC) -> None:
     else:
         new = old.rstrip() + "\n\n" + text.rstrip() + "\n"
     doc.write_text(new, encoding="utf-8")
+
+
+def _noise_note(rows: list[dict]) -> str:
+    """Return what the tristim rows' simulated meter noise was, when not only the default."""
+    noises = sorted({r.get("noise", "default") for r in rows if r["tool"] == "tristim"})
+    if noises in ([], ["default"]):
+        return ""
+    return (
+        "\ntristim's simulated meter noise in this run: "
+        + ", ".join(f"`--sim-noise {n}`" for n in noises)
+        + " (`argyll-fake`: no Gaussian noise, uniform ±0.02 X, ±0.01 Y, ±0.04 Z cd/m² scaled "
+        "from the fake display's 120.4 cd/m² white to the simulated display's, as "
+        "`dispcal -dfake` adds it; rows without a noise named have the default).\n"
+    )
 
 
 def section(rows: list[dict], seconds: float, args: argparse.Namespace) -> str:
@@ -387,12 +506,18 @@ takes one `colprof` run each, 3 min on an idle core, 12 min for all four two at 
 the shared machine).
 Raw figures: `{args.json_rel}`.
 {getattr(args, "note", "")}
-{tristim}
+{tristim}{_noise_note(rows)}
 How far each `fake.icc` is from its display's truth (`xicclu -ff -ia` against the simulator
 on 52 greys and 200 near-neutral colours off the chart; a floor under dispcal's figures, since
 dispcal calibrates what the fake display shows):
 
 {fake_table(args.fake_errors)}
+
+Per display and target, each figure's range over tristim's seeds against `dispcal -qm`'s,
+with how many seeds are within `-qm` + 0.05 ΔE2000; the whole run's readings (latency +
+calibration + profile) against `dispcal -ql`'s calibration alone:
+
+{summary(rows) or "(no tristim rows)"}
 
 {table(rows)}
 
@@ -417,6 +542,18 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--seeds", default="0,1,2", help="tristim's simulator seeds")
     parser.add_argument("--commit", default="", help="the commit run (from a snapshot)")
     parser.add_argument("--from-json", type=Path, help="write docs and chart from a raw file")
+    parser.add_argument(
+        "--sim-noise", action="append", default=None, metavar="MODEL",
+        help="tristim's simulated meter noise (calib calibrate --sim-noise; repeatable) "
+        "[default]",
+    )  # fmt: skip
+    parser.add_argument(
+        "--calib-args", default="", help='further calib calibrate options, e.g. "--black-hue 0.3"'
+    )
+    parser.add_argument(
+        "--dispcal-from", type=Path, default=None, metavar="RAW.json",
+        help="reuse this earlier run's dispcal and uncalibrated rows; run only tristim",
+    )  # fmt: skip
     parser.add_argument("--no-tristim", action="store_true")
     parser.add_argument("--no-docs", action="store_true", help="write no docs, chart or JSON")
     parser.add_argument(
@@ -427,6 +564,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args.qualities = [q for q in args.qualities.split(",") if q]
     args.tones = [t for t in args.tones.split(",") if t]
     args.seeds = [int(x) for x in args.seeds.split(",") if x]
+    args.sim_noise = args.sim_noise or ["default"]
+    args.calib_args = shlex.split(args.calib_args)
     return args
 
 
@@ -451,7 +590,7 @@ def main(argv: list[str] | None = None) -> int:
         with tempfile.TemporaryDirectory(prefix="calibration-compare-") as work:
             rows = collect(args, Path(work))
         seconds = time.perf_counter() - START
-    print(fake_table(args.fake_errors), table(rows), goals(rows), sep="\n\n")
+    print(fake_table(args.fake_errors), table(rows), goals(rows), summary(rows), sep="\n\n")
     print(f"\n{seconds:.0f} s", file=sys.stderr)
     if args.no_docs:
         return 0
