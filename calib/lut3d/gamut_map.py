@@ -55,6 +55,9 @@ _COMPRESS_POWER = 2.0
 #: Bisection steps along a line (chroma found to 2^-30 of the bracket).
 _BISECTION_STEPS = 30
 
+#: Colours bisected together (their arrays stay in the processor's cache).
+_CHUNK = 8192
+
 #: A colour this close to the neutral axis (Oklab chroma) is not moved along its line.
 _NEUTRAL_C = 1e-7
 
@@ -150,7 +153,10 @@ class _SurfaceTable:
 
     def __call__(self, XYZ: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Return which PCS XYZ colours (..., 3) lie inside."""
-        lab = PCS_to_Oklab(XYZ)
+        return self.inside_Oklab(PCS_to_Oklab(XYZ))
+
+    def inside_Oklab(self, lab: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Return which Oklab colours (..., 3) lie inside."""
         return self._inside(
             lab[..., 0], lab[..., 1], lab[..., 2], np.hypot(lab[..., 1], lab[..., 2])
         )
@@ -275,14 +281,17 @@ def _largest_inside(
     high_inside = _line_test(inside, anchor_L, offset)(high)
     found = np.where(high_inside, high, low)
     todo = ~high_inside
-    low, high = low[todo], high[todo]
-    test = _line_test(inside, anchor_L[todo], offset[todo])
-    for _ in range(_BISECTION_STEPS):
-        middle = 0.5 * (low + high)
-        good = test(middle)
-        low = np.where(good, middle, low)
-        high = np.where(good, high, middle)
-    found[todo] = low
+    rows = np.flatnonzero(todo)
+    for start in range(0, len(rows), _CHUNK):  # a chunk's arrays stay in the cache
+        chunk = rows[start : start + _CHUNK]
+        test = _line_test(inside, anchor_L[chunk], offset[chunk])
+        below, above = low[chunk], high[chunk]
+        for _ in range(_BISECTION_STEPS):
+            middle = 0.5 * (below + above)
+            good = test(middle)
+            below = np.where(good, middle, below)
+            above = np.where(good, above, middle)
+        found[chunk] = below
     return found
 
 
@@ -313,14 +322,26 @@ def _weighted_distance(
     return np.sqrt((Lab_1[:, 0] - Lab_2[:, 0]) ** 2 + (C_1 - C_2) ** 2 + HUE_WEIGHT**2 * H2)
 
 
-def _delta_E2000(Lab_1: NDArray[np.float64], Lab_2: NDArray[np.float64]) -> NDArray[np.float64]:
-    """ΔE2000 between Oklab colours, through their CIELAB in the PCS (D50)."""
-    from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast, delta_E2000
+def _CIELAB(Lab: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return the CIELAB (PCS, D50) of Oklab colours."""
+    from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast
 
-    white = np.asarray(D50_XYZ)
-    return delta_E2000(
-        XYZ_to_Lab_fast(Oklab_to_PCS(Lab_1), white), XYZ_to_Lab_fast(Oklab_to_PCS(Lab_2), white)
-    )
+    return np.asarray(XYZ_to_Lab_fast(Oklab_to_PCS(Lab), np.asarray(D50_XYZ)), dtype=np.float64)
+
+
+def _delta_E2000(Lab_1: NDArray[np.float64], CIELAB_2: NDArray[np.float64]) -> NDArray[np.float64]:
+    """ΔE2000 between Oklab colours and CIELAB ones (PCS, D50; the targets, worked out once)."""
+    from calib.colorimetry import delta_E2000
+
+    return np.asarray(delta_E2000(_CIELAB(Lab_1), CIELAB_2), dtype=np.float64)
+
+
+def _inside_Oklab(inside: Inside, Lab: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Return which Oklab colours ``inside`` holds (on Oklab itself where it can)."""
+    direct = getattr(inside, "inside_Oklab", None)
+    if direct is not None:
+        return cast(NDArray[np.bool_], direct(Lab))
+    return inside(Oklab_to_PCS(Lab))
 
 
 def _clip(
@@ -330,12 +351,15 @@ def _clip(
     mid_L: float,
 ) -> NDArray[np.float64]:
     """Return the PCS XYZ of outside colours (Oklab, lightness clamped) clipped."""
+    from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast, delta_E2000
+
+    target = _CIELAB(Lab)
     move = np.hypot(Lab[:, 1], Lab[:, 2]) > _NEUTRAL_C
     zeros, ones = np.zeros(move.sum()), np.ones(move.sum())
     s = _largest_inside(Lab[move], display_inside, zeros, ones)
     best = Lab.copy()
     best[move, 1:] *= s[:, None]
-    best_dE = _delta_E2000(best, Lab)
+    best_dE = _delta_E2000(best, target)
     # the same hue toward greys darker or lighter on the way to the display's mid grey:
     # lightness traded for chroma where the constant-lightness line finds little
     for share in ANCHOR_SHARES:
@@ -344,13 +368,14 @@ def _clip(
         candidate = Lab.copy()
         candidate[move] = t[:, None] * Lab[move]
         candidate[move, 0] += (1.0 - t) * anchor_L
-        dE = _delta_E2000(candidate, Lab)
-        better = (dE < best_dE) & display_inside(Oklab_to_PCS(candidate))
+        dE = _delta_E2000(candidate, target)
+        better = (dE < best_dE) & _inside_Oklab(display_inside, candidate)
         best[better], best_dE[better] = candidate[better], dE[better]
     mapped = Oklab_to_PCS(best)
     if nearest is not None:
         candidates = nearest(Oklab_to_PCS(Lab))
-        nearer = (_delta_E2000(PCS_to_Oklab(candidates), Lab) < best_dE) & (
+        candidates_dE = delta_E2000(XYZ_to_Lab_fast(candidates, np.asarray(D50_XYZ)), target)
+        nearer = (candidates_dE < best_dE) & (
             _weighted_distance(PCS_to_Oklab(candidates), Lab) < _weighted_distance(best, Lab)
         )
         mapped[nearer] = candidates[nearer]

@@ -24,8 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast
 from calib.errors import CalibError
-from calib.verification.lut_forward import Forward, forward_of
-from calib.verification.lut_inverse import solve
+from calib.verification.lut_forward import Forward, TetrahedralA2B, forward_of, is_piecewise
+from calib.verification.lut_inverse import CHUNK, solve
 from profiles.icc.curves import Curve
 from profiles.icc.profile import ICCProfile
 
@@ -62,6 +62,12 @@ _BISECTIONS = 30
 #: ... where interpolating its samples misses the curve by more than this in x (a
 #: hundredth of a 16-bit code), judged by the samples' slope.
 _CURVE_MISS = 1.5e-7
+
+
+#: A ``B2A0`` start for this many patches or more is worth tabulating the tag's pieces
+#: (:class:`~calib.verification.lut_forward.TetrahedralA2B`: 0.1 s for 33³ nodes, then
+#: five times faster than the tag's own evaluation).
+_PIECES_FROM = 20000
 
 
 def _decoded(name: str, RGB: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -164,6 +170,15 @@ def _bisect(
     return 0.5 * (below + above)
 
 
+def _chunked(lut: TetrahedralA2B, values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return ``lut``'s outputs (N, 3) of its inputs (N, 3), a cache-sized chunk at a time."""
+    out = np.empty_like(values)
+    for start in range(0, len(values), CHUNK):
+        rows = slice(start, start + CHUNK)
+        out[rows] = lut.evaluate(np.ascontiguousarray(values[rows].T)).T
+    return out
+
+
 class ProfileColour:
     """A display profile's forward (RGB → PCS XYZ) and inverse transforms, relative.
 
@@ -187,6 +202,7 @@ class ProfileColour:
             )
         self._matrix = profile.colorants_D50 if profile.is_matrix_trc else None
         self._forward: Forward | None = None
+        self._b2a: TetrahedralA2B | None = None  # the B2A0 in pieces, once needed
 
     @property
     def is_lut(self) -> bool:
@@ -263,9 +279,15 @@ class ProfileColour:
         if hasattr(b2a, "evaluate"):
             from profiles.icc.lut import XYZ_to_PCS_encoded
 
-            yield lambda rows: np.clip(
-                np.asarray(b2a.evaluate(XYZ_to_PCS_encoded(XYZ[rows]))), 0.0, 1.0
-            )
+            def b2a_start(rows: NDArray[np.intp]) -> NDArray[np.float64]:
+                encoded = XYZ_to_PCS_encoded(XYZ[rows])
+                if self._b2a is None and len(rows) >= _PIECES_FROM and is_piecewise(b2a):
+                    self._b2a = TetrahedralA2B(b2a)
+                if self._b2a is None:
+                    return np.clip(np.asarray(b2a.evaluate(encoded), dtype=np.float64), 0.0, 1.0)
+                return np.clip(_chunked(self._b2a, encoded), 0.0, 1.0)
+
+            yield b2a_start
         if self._matrix is not None:
             inverse = np.linalg.inv(self._matrix)
             curves = [_curve_inverse(curve) for curve in self.profile.curves]

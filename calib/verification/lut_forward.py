@@ -14,14 +14,14 @@ with a matrix): its own evaluation and forward differences.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeGuard
 
 import numpy as np
 from numpy.typing import NDArray
 
 from profiles.icc.lut import PCS_XYZ_SCALE, Lut16
 
-__all__ = ["DifferencedA2B", "Forward", "TetrahedralA2B", "forward_of"]
+__all__ = ["DifferencedA2B", "Forward", "TetrahedralA2B", "forward_of", "is_piecewise"]
 
 #: Index of the tetrahedron (the order of the fractional coordinates, largest first) by
 #: ``4·(f0 ≥ f1) + 2·(f0 ≥ f2) + (f1 ≥ f2)``; codes 5 and 2 cannot occur. Ties go to the
@@ -92,18 +92,24 @@ def _tetrahedra(nodes: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 class TetrahedralA2B:
-    """An ``mft2`` ``A2B0`` without a matrix, evaluated with its exact Jacobian."""
+    """An ``mft2`` tag with three inputs, evaluated in pieces: with its exact Jacobian
+    (:meth:`__call__`, an ``A2B0`` without a matrix) or its values alone
+    (:meth:`evaluate`, any such tag: a ``B2A0`` too).
+    """
 
-    def __init__(self, a2b: Lut16) -> None:
-        self._inputs = np.stack([_table_of(c) for c in a2b.input_tables])
-        self._outputs = np.stack([_table_of(c) for c in a2b.output_tables])
-        nodes = np.asarray(a2b.clut.table, dtype=np.float64)
+    def __init__(self, lut: Lut16) -> None:
+        self._inputs = np.stack([_table_of(c) for c in lut.input_tables])
+        self._outputs = np.stack([_table_of(c) for c in lut.output_tables])
+        nodes = np.asarray(lut.clut.table, dtype=np.float64)
         self._cells = nodes.shape[0] - 1
         self._maps = _tetrahedra(nodes)
+        self._matrix = None if np.array_equal(lut.matrix, np.eye(3)) else lut.matrix
 
-    def __call__(self, RGB: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Return PCS XYZ (3, N) of RGB (3, N) and ∂XYZ/∂RGB (3, 3, N)."""
-        u, input_slope = _linear(self._inputs, RGB)
+    def _pieces(
+        self, values: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Return the output, its slope per output table, the CLUT's slope and the input's."""
+        u, input_slope = _linear(self._inputs, values)
         cells = self._cells
         scaled = np.clip(u, 0.0, 1.0) * cells
         low = np.minimum(scaled.astype(np.intp), cells - 1)
@@ -115,8 +121,30 @@ class TetrahedralA2B:
         slope = maps[:9].reshape(3, 3, -1)
         clut = maps[9:] + np.sum(slope * fraction[None], axis=1)
         out, output_slope = _linear(self._outputs, clut)
-        jacobian = slope * (output_slope * (cells * PCS_XYZ_SCALE))[:, None, :]
+        return out, output_slope, slope, input_slope
+
+    def evaluate(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return the tag's outputs (3, N) of its inputs (3, N), as the tag evaluates them."""
+        if self._matrix is not None:
+            values = np.clip(self._matrix @ values, 0.0, 1.0)
+        return self._pieces(values)[0]
+
+    def __call__(self, RGB: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return PCS XYZ (3, N) of RGB (3, N) and ∂XYZ/∂RGB (3, 3, N) (no matrix)."""
+        assert self._matrix is None
+        out, output_slope, slope, input_slope = self._pieces(RGB)
+        jacobian = slope * (output_slope * (self._cells * PCS_XYZ_SCALE))[:, None, :]
         return out * PCS_XYZ_SCALE, jacobian * input_slope[None, :, :]
+
+
+def is_piecewise(lut: Any) -> TypeGuard[Lut16]:
+    """Return whether :class:`TetrahedralA2B` evaluates ``lut`` (a 3-input ``mft2``)."""
+    return (
+        isinstance(lut, Lut16)
+        and len(lut.input_tables) == 3
+        and lut.clut.output_channels == 3
+        and all(len(c.values) >= 2 for c in (*lut.input_tables, *lut.output_tables))
+    )
 
 
 class DifferencedA2B:
@@ -155,8 +183,6 @@ class DifferencedA2B:
 
 def forward_of(a2b: Any) -> Forward:
     """Return the fastest exact evaluation with a Jacobian ``a2b`` allows."""
-    if isinstance(a2b, Lut16) and np.array_equal(a2b.matrix, np.eye(3)):
-        tables = (*a2b.input_tables, *a2b.output_tables)
-        if len(a2b.input_tables) == 3 and all(len(c.values) >= 2 for c in tables):
-            return TetrahedralA2B(a2b)
+    if is_piecewise(a2b) and np.array_equal(a2b.matrix, np.eye(3)):
+        return TetrahedralA2B(a2b)
     return DifferencedA2B(a2b)

@@ -136,3 +136,16 @@ def test_the_surface_tables_line_test_is_its_predicate_along_the_line() -> None:
         expected = inside(Oklab_to_PCS(anchor + s * offset))
         assert np.mean(line(steps) == expected) > 0.999  # float noise at the edge only
     assert 0.1 < np.mean(line(np.full(len(Lab), 0.9))) < 0.99
+
+
+def test_an_mft2_with_a_matrix_gives_its_values_in_pieces() -> None:
+    """A B2A0-like tag (XYZ in, a matrix first): :meth:`TetrahedralA2B.evaluate` as the tag."""
+    a2b = _lut16()
+    matrix = np.array([[1.6, -0.4, -0.1], [-0.5, 1.4, 0.05], [0.05, -0.2, 1.1]])
+    tag = Lut16(a2b.input_tables, a2b.clut, a2b.output_tables, matrix)
+    pieces = TetrahedralA2B(tag)
+    values = _random_RGB(2000, 7)
+    np.testing.assert_allclose(
+        pieces.evaluate(np.ascontiguousarray(values.T)).T, tag.evaluate(values), atol=1e-14
+    )
+    assert not isinstance(forward_of(tag), TetrahedralA2B)  # no Jacobian through the matrix
