@@ -4,7 +4,8 @@ Every curve maps a normalised code value x in [0, 1] to a channel's relative
 linear drive T(x) in [0, 1], with T(1) = 1 and T(0) = ``black_share`` ≥ 0: the
 part of the channel that still shines at code 0. The form is chosen so each
 curve is exactly an ICC ``para`` (type 4) or a ``curv`` table, so the profile
-and the model are the same function.
+and the model are the same function (to the precision of the ``para``'s s15Fixed16
+parameters: a linear toe's is stored rising, :func:`joined_para`).
 """
 
 from __future__ import annotations
