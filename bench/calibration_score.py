@@ -287,8 +287,11 @@ def score_calibration(
     white_dE = float(colour.delta_E(Lab[-1], white_Lab, method="CIE 2000"))
     V = np.arange(INPUT_CODES) / (INPUT_CODES - 1.0)
     Y_target = target.luminance(V, Lw, Lb)
-    XYZ_target = colour.xyY_to_XYZ(
-        np.column_stack([np.full_like(V, white_xy[0]), np.full_like(V, white_xy[1]), Y_target])
+    XYZ_target = np.asarray(
+        colour.xyY_to_XYZ(
+            np.column_stack([np.full_like(V, white_xy[0]), np.full_like(V, white_xy[1]), Y_target])
+        ),
+        dtype=np.float64,
     )
     tone_dE = np.asarray(
         colour.delta_E(Lab, _Lab(XYZ_target, white_xy, Lw), method="CIE 2000"), dtype=np.float64
