@@ -230,15 +230,13 @@ class ProfileColour:
         return np.asarray(white / white[1], dtype=np.float64)
 
     def PCS_to_RGB(
-        self, XYZ: ArrayLike, tries: int | None = None, start: ArrayLike | None = None
+        self, XYZ: ArrayLike, tries: int | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Return the RGB (N, 3) that shows PCS XYZ (N, 3), clipped, and which are out of gamut.
 
         ``tries`` limits how many starting points a LUT profile's numerical inverse tries
         (``B2A0`` first; all by default): a colour known to lie outside the gamut gains
-        little from the others. ``start`` (N, 3) is a first starting point of the
-        caller's own (a neighbour's solution, say), tried before those and counted in
-        ``tries``. Matrix/TRC profiles are inverted exactly and ignore both.
+        little from the others. Matrix/TRC profiles are inverted exactly.
         """
         XYZ = np.asarray(XYZ, dtype=np.float64).reshape(-1, 3)
         if self._a2b is None and self._matrix is not None:
@@ -253,8 +251,9 @@ class ProfileColour:
         target = _Lab(XYZ)
         RGB = np.full_like(XYZ, 0.5)
         residual = np.full(len(XYZ), np.inf)
-        starts = self._starts(XYZ, None if start is None else np.asarray(start, dtype=np.float64))
-        for starting in islice(starts, tries):  # the next start only for patches still off
+        for starting in islice(
+            self._starts(XYZ), tries
+        ):  # the next start only for patches still off
             off = np.flatnonzero(residual > OUT_OF_GAMUT_DE)
             if not len(off):
                 break
@@ -266,15 +265,13 @@ class ProfileColour:
         return RGB, residual > OUT_OF_GAMUT_DE
 
     def _starts(
-        self, XYZ: NDArray[np.float64], start: NDArray[np.float64] | None
+        self, XYZ: NDArray[np.float64]
     ) -> Iterator[Callable[[NDArray[np.intp]], NDArray[np.float64]]]:
         """Yield the starting points of the numerical inverse, each for the rows asked.
 
-        ``start`` if given, then ``B2A0``, the matrix/TRC part, mid-grey: each only
-        worked out for the patches the ones before left off.
+        ``B2A0``, the matrix/TRC part, mid-grey: each only worked out for the patches
+        the ones before left off.
         """
-        if start is not None:
-            yield lambda rows: np.clip(start.reshape(-1, 3)[rows], 0.0, 1.0)
         b2a = self.profile.tags.get("B2A0")
         if hasattr(b2a, "evaluate"):
             from profiles.icc.lut import XYZ_to_PCS_encoded

@@ -120,6 +120,11 @@ class TetrahedralA2B:
         maps = np.take(self._maps, cell * len(_ORDERS) + code, axis=1)
         slope = maps[:9].reshape(3, 3, -1)
         clut = maps[9:] + np.sum(slope * fraction[None], axis=1)
+        if self._outputs.shape[1] == 2:  # straight output tables: one multiply-add
+            start = self._outputs[:, :1]
+            rise = self._outputs[:, 1:] - start
+            out = start + np.clip(clut, 0.0, 1.0) * rise
+            return out, np.broadcast_to(rise, clut.shape), slope, input_slope
         out, output_slope = _linear(self._outputs, clut)
         return out, output_slope, slope, input_slope
 

@@ -26,7 +26,7 @@ __all__ = ["CHUNK", "CONVERGED_DE", "ITERATIONS", "SETTLED_STEP", "Lab_and_jacob
 ITERATIONS = 30
 
 #: Patches solved together (their arrays stay in the processor's cache).
-CHUNK = 8192
+CHUNK = 32768
 
 #: A patch this close (ΔE*ab) has converged and stops iterating.
 CONVERGED_DE = 1e-6
