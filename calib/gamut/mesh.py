@@ -246,6 +246,8 @@ def volume_Lab_mesh_in_polytope(
     triangles: ArrayLike,
     polytope_XYZ: ArrayLike | None,
     step: float = COLUMN_STEP_LAB,
+    *,
+    outward: bool = False,
 ) -> float:
     """Return the L*a*b* volume of a closed mesh, inside a convex PCS XYZ polytope.
 
@@ -260,6 +262,9 @@ def volume_Lab_mesh_in_polytope(
         counted; None counts the whole mesh.
     step
         Grid step in L* and a* of the outer integral.
+    outward
+        The triangles are known to be oriented outward (their volume is not taken again
+        to tell).
 
     Returns
     -------
@@ -275,7 +280,7 @@ def volume_Lab_mesh_in_polytope(
     """
     vertices = np.asarray(Lab, dtype=np.float64)
     faces = np.asarray(triangles, dtype=np.intp)
-    if volume_Lab_mesh(vertices, faces) < 0:
+    if not outward and volume_Lab_mesh(vertices, faces) < 0:
         faces = faces[:, [0, 2, 1]]
     origin = (float(vertices[:, 0].min()) - step, float(vertices[:, 1].min()) - step)
     i, j, b_low, b_high = _inside_intervals(_column_crossings(vertices, faces, origin, step))

@@ -178,13 +178,13 @@ class _DisplayGamut:
     volume: float
     chromaticities: _Chromaticities
     #: The gamut: its corners in PCS XYZ (matrix method), or its surface as
-    #: L*a*b* vertices and triangles (mesh method).
+    #: L*a*b* vertices and triangles, oriented outward (mesh method).
     gamut: NDArray[np.float64] | tuple[NDArray[np.float64], NDArray[np.intp]]
 
     def volume_inside(self, reference_XYZ: NDArray[np.float64], rtol: float) -> float:
         """Return the L*a*b* volume of the display's gamut inside a reference polytope."""
         if isinstance(self.gamut, tuple):
-            return volume_Lab_mesh_in_polytope(*self.gamut, reference_XYZ)
+            return volume_Lab_mesh_in_polytope(*self.gamut, reference_XYZ, outward=True)
         return volume_Lab_polytopes_intersection(self.gamut, reference_XYZ, rtol)
 
 
@@ -207,10 +207,12 @@ def _measure_display(
             volume = volume_Lab_polytope(display_XYZ, rtol)
             return _DisplayGamut(description, method, volume, chromaticities, display_XYZ)
         RGB, triangles = cube_surface_mesh(points_per_edge)
-        mesh = (transform_RGB_to_Lab(profile, RGB), triangles)
-        check_Lab_surface(mesh[0], profile.name)
-        volume = abs(volume_Lab_mesh(*mesh))
-        return _DisplayGamut(description, method, volume, chromaticities, mesh)
+        Lab = transform_RGB_to_Lab(profile, RGB)
+        check_Lab_surface(Lab, profile.name)
+        volume = volume_Lab_mesh(Lab, triangles)
+        if volume < 0:  # turned inside out: the coverage wants the triangles outward
+            triangles = triangles[:, [0, 2, 1]]
+        return _DisplayGamut(description, method, abs(volume), chromaticities, (Lab, triangles))
 
 
 # --------------------------------------------------------------------------- the report

@@ -43,18 +43,19 @@ def _prior_root(grid_points: int) -> NDArray[np.float64]:
     n = g**3
     index = np.arange(n).reshape(g, g, g)
     spacing = 1.0 / (g - 1)
-    blocks = []
+    # PᵀP from P's three entries a row (1, -2, 1 over the squared spacing), summed
+    # straight into the n × n matrix: P (3(g-2)g² × n) is never formed
+    gram = np.zeros((n, n))
+    stencil = np.array([1.0, -2.0, 1.0]) / spacing**2
+    rows = 0
     for axis in range(3):
         moved = np.moveaxis(index, axis, 0)
-        low, mid, high = moved[:-2].ravel(), moved[1:-1].ravel(), moved[2:].ravel()
-        rows = np.arange(mid.size)
-        block = np.zeros((mid.size, n))
-        block[rows, low] += 1.0
-        block[rows, mid] -= 2.0
-        block[rows, high] += 1.0
-        blocks.append(block / spacing**2)
-    P = np.vstack(blocks)
-    R = P.T @ P / len(P) + _RIDGE * np.eye(n)
+        columns = np.stack([moved[:-2].ravel(), moved[1:-1].ravel(), moved[2:].ravel()])
+        rows += columns.shape[1]
+        for i in range(3):
+            for j in range(3):
+                np.add.at(gram, (columns[i], columns[j]), stencil[i] * stencil[j])
+    R = gram / rows + _RIDGE * np.eye(n)
     L = np.linalg.cholesky(R)
     root = np.linalg.solve(L.T, np.eye(n))  # L⁻ᵀ: R⁻¹ = L⁻ᵀ L⁻¹
     root.setflags(write=False)

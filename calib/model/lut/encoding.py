@@ -36,18 +36,19 @@ def a_curves(shaper: MatrixDisplayModel) -> tuple[TabulatedCurve, ...]:
     codes = np.arange(65536) / 65535.0
     shapes = [_normalised(curve) for curve in shaper.curves]
     exact = [shape(codes) for shape in shapes]
-    best: tuple[float, tuple[TabulatedCurve, ...]] | None = None
+    best: tuple[float, list[NDArray[np.float64]]] | None = None
     for entries in A_CURVE_ENTRY_CHOICES:
         x = np.linspace(0.0, 1.0, entries)
-        tables = tuple(rising_table(shape(x)) for shape in shapes)
+        tables = [_rising_codes(shape(x)) / 65535.0 for shape in shapes]
+        # the table's TabulatedCurve.evaluate, at codes in [0, 1]: np.interp on its entries
         worst = max(
-            float(np.abs(table.evaluate(codes) - values).max())
+            float(np.abs(np.interp(codes, x, table) - values).max())
             for table, values in zip(tables, exact, strict=True)
         )
         if best is None or worst < best[0]:
             best = (worst, tables)
     assert best is not None
-    return best[1]
+    return tuple(TabulatedCurve(table) for table in best[1])
 
 
 def _normalised(curve: ToneCurve) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
@@ -70,10 +71,15 @@ def rising_table(values: ArrayLike) -> TabulatedCurve:
     >>> table.codes[:6].tolist(), int(np.diff(table.codes.astype(int)).min())
     ([0, 1, 2, 3, 4, 5], 1)
     """
+    return TabulatedCurve(_rising_codes(values) / 65535.0)
+
+
+def _rising_codes(values: ArrayLike) -> NDArray[np.float64]:
+    """The codes (0 … 65535, as floats) of :func:`rising_table`'s entries."""
     y = np.clip(np.asarray(values, dtype=np.float64), 0.0, 1.0) * 65535.0
     rises = np.concatenate(([0], np.cumsum(np.diff(y) > 0)))
     codes = np.maximum.accumulate(np.round(y) - rises) + rises
-    return TabulatedCurve(np.minimum(codes, 65535.0) / 65535.0)
+    return np.minimum(codes, 65535.0)
 
 
 @dataclass(frozen=True)

@@ -70,13 +70,11 @@ def _Lab_and_slope(
     vertices = table[indices] * PCS_XYZ_SCALE  # (N, 4, 3) PCS XYZ
     XYZ = np.einsum("nk,nkc->nc", weights, vertices)
     slope_XYZ = np.zeros((len(drive), 3, 3))
-    axis_of_stride = {grid_points * grid_points: 0, grid_points: 1, 1: 2}
-    for k in range(3):
+    rows = np.arange(len(drive))
+    for k in range(3):  # each step of the path along its own axis: stride g², g or 1
         stride = indices[:, k + 1] - indices[:, k]
-        edge = (vertices[:, k + 1] - vertices[:, k]) * (grid_points - 1)
-        for value, axis in axis_of_stride.items():
-            chosen = stride == value
-            slope_XYZ[chosen, :, axis] = edge[chosen]
+        axis = np.where(stride == grid_points * grid_points, 0, np.where(stride == 1, 2, 1))
+        slope_XYZ[rows, :, axis] = (vertices[:, k + 1] - vertices[:, k]) * (grid_points - 1)
     f_slope = Lab_slope(XYZ / D50_XYZ) / D50_XYZ  # d f(X/Xn) / dX
     weights_Lab = np.array([_CLIP_LIGHTNESS_WEIGHT, 1.0, 1.0])
     d_Lab_d_XYZ = (weights_Lab[:, None] * OPPONENT)[None, :, :] * f_slope[:, None, :]
