@@ -8,6 +8,7 @@ lightness first.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -31,6 +32,8 @@ B2A_GRID_POINTS = 33
 #: darker than black go to black, brighter than white to white, and others
 #: keep their lightness before their chroma.
 _CLIP_LIGHTNESS_WEIGHT = 2.0
+#: The inversion's metric: CIELAB with L* weighted.
+_LAB_WEIGHTS = np.array([_CLIP_LIGHTNESS_WEIGHT, 1.0, 1.0])
 #: Node coordinates this far below zero (quantisation) do not widen the B2A basis.
 _ENCLOSING_TOLERANCE = 2e-4
 
@@ -55,30 +58,46 @@ def _enclosing_mix(coordinates: NDArray[np.float64], tolerance: float) -> float:
     return float(min(0.5, 1.05 * needed.max()))
 
 
-def _Lab_and_slope(
-    table: NDArray[np.float64], grid_points: int, drive: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Return PCS CIELAB of CLUT inputs (N, 3) and its Jacobian (N, 3, 3) in the inputs.
+@dataclass(frozen=True)
+class _Evaluated:
+    """CLUT inputs looked up: the tetrahedra's node indices and PCS XYZ, the XYZ."""
 
-    L* is multiplied by :data:`_CLIP_LIGHTNESS_WEIGHT` (the inversion's metric).
+    indices: NDArray[np.intp]
+    vertices: NDArray[np.float64]
+    XYZ: NDArray[np.float64]
+
+    def subset(self, rows: NDArray[np.intp] | NDArray[np.bool_]) -> _Evaluated:
+        return _Evaluated(self.indices[rows], self.vertices[rows], self.XYZ[rows])
+
+
+def _Lab(
+    table: NDArray[np.float64], grid_points: int, drive: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], _Evaluated]:
+    """Return PCS CIELAB of CLUT inputs (N, 3), L* times :data:`_CLIP_LIGHTNESS_WEIGHT`
+    (the inversion's metric), and what :func:`_slope` needs of them."""
+    indices, weights = tetrahedral_weights(drive, grid_points)
+    vertices = table[indices] * PCS_XYZ_SCALE  # (N, 4, 3) PCS XYZ
+    XYZ = np.einsum("nk,nkc->nc", weights, vertices)
+    return XYZ_to_Lab_fast(XYZ, D50_XYZ) * _LAB_WEIGHTS, _Evaluated(indices, vertices, XYZ)
+
+
+def _slope(evaluated: _Evaluated, grid_points: int) -> NDArray[np.float64]:
+    """Return the Jacobian (N, 3, 3) of :func:`_Lab`'s CIELAB in the CLUT inputs.
 
     The CLUT is linear on each tetrahedron, and each edge of the path from its
     first vertex steps along one axis, so the slope along that axis is the
     difference of the two vertices over the node spacing.
     """
-    indices, weights = tetrahedral_weights(drive, grid_points)
-    vertices = table[indices] * PCS_XYZ_SCALE  # (N, 4, 3) PCS XYZ
-    XYZ = np.einsum("nk,nkc->nc", weights, vertices)
-    slope_XYZ = np.zeros((len(drive), 3, 3))
-    rows = np.arange(len(drive))
+    indices, vertices, XYZ = evaluated.indices, evaluated.vertices, evaluated.XYZ
+    slope_XYZ = np.zeros((len(XYZ), 3, 3))
+    rows = np.arange(len(XYZ))
     for k in range(3):  # each step of the path along its own axis: stride g², g or 1
         stride = indices[:, k + 1] - indices[:, k]
         axis = np.where(stride == grid_points * grid_points, 0, np.where(stride == 1, 2, 1))
         slope_XYZ[rows, :, axis] = (vertices[:, k + 1] - vertices[:, k]) * (grid_points - 1)
     f_slope = Lab_slope(XYZ / D50_XYZ) / D50_XYZ  # d f(X/Xn) / dX
-    weights_Lab = np.array([_CLIP_LIGHTNESS_WEIGHT, 1.0, 1.0])
-    d_Lab_d_XYZ = (weights_Lab[:, None] * OPPONENT)[None, :, :] * f_slope[:, None, :]
-    return XYZ_to_Lab_fast(XYZ, D50_XYZ) * weights_Lab, d_Lab_d_XYZ @ slope_XYZ
+    d_Lab_d_XYZ = (_LAB_WEIGHTS[:, None] * OPPONENT)[None, :, :] * f_slope[:, None, :]
+    return d_Lab_d_XYZ @ slope_XYZ
 
 
 def _invert(
@@ -107,13 +126,16 @@ def _invert(
 
     Lab_target = Lab_target * np.array([_CLIP_LIGHTNESS_WEIGHT, 1.0, 1.0])
     seeds = to_drive(grid_nodes(17))
-    seeds_Lab, _ = _Lab_and_slope(table, g, seeds)
+    seeds_Lab, _ = _Lab(table, g, seeds)
     distance, nearest = cKDTree(seeds_Lab).query(Lab_target)
     drive = to_drive(guess_RGB)
-    Lab, jacobian = _Lab_and_slope(table, g, drive)
+    Lab, guessed = _Lab(table, g, drive)
     use_seed = distance < np.linalg.norm(Lab - Lab_target, axis=1)
+    jacobian = np.empty((len(drive), 3, 3))
+    jacobian[~use_seed] = _slope(guessed.subset(~use_seed), g)
     drive[use_seed] = seeds[nearest[use_seed]]
-    Lab[use_seed], jacobian[use_seed] = _Lab_and_slope(table, g, drive[use_seed])
+    Lab[use_seed], seeded = _Lab(table, g, drive[use_seed])
+    jacobian[use_seed] = _slope(seeded, g)
     error = Lab - Lab_target
     cost = np.sum(error**2, axis=1)
     damping = np.full(len(drive), 1e-4)
@@ -129,7 +151,7 @@ def _invert(
         system = JtJ + (damping[idx, None] * diagonal + 1e-12)[:, :, None] * np.eye(3)
         delta = -np.linalg.solve(system, gradient[:, :, None])[:, :, 0]
         candidate = np.clip(drive[idx] + delta, 0.0, 1.0)
-        new_Lab, new_jacobian = _Lab_and_slope(table, g, candidate)
+        new_Lab, evaluated = _Lab(table, g, candidate)
         new_error = new_Lab - Lab_target[idx]
         new_cost = np.sum(new_error**2, axis=1)
         better = new_cost < cost[idx]
@@ -138,7 +160,7 @@ def _invert(
         accepted = idx[better]
         drive[accepted] = candidate[better]
         error[accepted] = new_error[better]
-        jacobian[accepted] = new_jacobian[better]
+        jacobian[accepted] = _slope(evaluated.subset(better), g)  # the steps taken only
         cost[accepted] = new_cost[better]
         damping[idx] = np.where(better, damping[idx] / 4.0, damping[idx] * 4.0)
         stalled = better & ((gain <= 1e-9 * (1.0 + cost[idx])) | (moved < 1e-9))
