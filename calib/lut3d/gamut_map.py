@@ -213,6 +213,21 @@ class _SurfaceTable:
 
         return test
 
+    def largest_at_own_lightness(
+        self, Lab: NDArray[np.float64], low: NDArray[np.float64], high: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Return the largest s in [low, high] with (L, s·a, s·b) inside, else ``low``.
+
+        At a colour's own lightness the table's limit does not move with s: s is the
+        limit over the chroma, exactly (what bisection finds to 2^-30).
+        """
+        L, C = Lab[:, 0], np.hypot(Lab[:, 1], Lab[:, 2])
+        limit = self._limit(L, *self._hue(Lab[:, 1], Lab[:, 2])) + 1e-9
+        in_L = (L >= self.L_low - 1e-9) & (L <= self.L_high + 1e-9)
+        with np.errstate(divide="ignore"):
+            s = np.where(C > 0, limit / np.where(C > 0, C, 1.0), np.inf)
+        return np.where(in_L, np.clip(s, low, high), low)
+
 
 def surface_table_boundary(
     RGB_to_PCS: Callable[[NDArray[np.float64]], NDArray[np.float64]],
@@ -275,6 +290,9 @@ def _largest_inside(
     Bisection (the gamuts are star-shaped about the neutral axis along these lines);
     ``low`` is returned where even it is outside.
     """
+    direct = getattr(inside, "largest_at_own_lightness", None)
+    if anchor_L is None and direct is not None:
+        return cast(NDArray[np.float64], direct(Lab, low, high))
     anchor_L = Lab[:, 0].copy() if anchor_L is None else np.asarray(anchor_L, dtype=np.float64)
     offset = Lab.copy()
     offset[:, 0] -= anchor_L

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast
-from calib.lut3d.gamut_map import Oklab_to_PCS, PCS_to_Oklab, _line_test, surface_table_boundary
+from calib.lut3d.gamut_map import (
+    Oklab_to_PCS,
+    PCS_to_Oklab,
+    _largest_inside,
+    _line_test,
+    surface_table_boundary,
+)
 from calib.verification.expected import ProfileColour, reference_RGB_to_PCS
 from calib.verification.lut_forward import DifferencedA2B, TetrahedralA2B, forward_of
 from calib.verification.lut_inverse import Lab_and_jacobian, solve
@@ -149,3 +155,16 @@ def test_an_mft2_with_a_matrix_gives_its_values_in_pieces() -> None:
         pieces.evaluate(np.ascontiguousarray(values.T)).T, tag.evaluate(values), atol=1e-14
     )
     assert not isinstance(forward_of(tag), TetrahedralA2B)  # no Jacobian through the matrix
+
+
+def test_the_surface_tables_largest_chroma_at_a_colours_lightness_is_the_bisections() -> None:
+    forward = forward_of(_lut16())
+    inside = surface_table_boundary(lambda RGB: forward(np.ascontiguousarray(RGB.T))[0].T)
+    Lab = PCS_to_Oklab(
+        reference_RGB_to_PCS("display-p3", np.random.default_rng(8).random((3000, 3)))
+    )
+    low, high = np.zeros(len(Lab)), np.ones(len(Lab))
+    exact = _largest_inside(Lab, inside, low, high)
+    bisected = _largest_inside(Lab, lambda XYZ: inside(XYZ), low, high)  # no shortcut
+    assert 0.1 < np.mean(exact < 1.0) < 0.99
+    np.testing.assert_allclose(exact, bisected, atol=1e-8)
