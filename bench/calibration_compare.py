@@ -467,6 +467,26 @@ def write_section(text: str, doc: Path = DOC) -> None:
     doc.write_text(new, encoding="utf-8")
 
 
+def _per_run(rows: list[dict]) -> list[dict]:
+    """Return the rows the per-run tables show: tristim's with its defaults (or, when none
+    ran with them, every row), dispcal's and the uncalibrated ones."""
+    plain = [r for r in rows if r["tool"] != "tristim" or not _variant(r)]
+    return plain if any(r["tool"] == "tristim" for r in plain) else rows
+
+
+def _per_run_note(rows: list[dict]) -> str:
+    shown = _per_run(rows)
+    left = [r for r in rows if r not in shown]
+    if not left:
+        return ""
+    variants = sorted({_variant(r) for r in left})
+    return (
+        "Per run, tristim with its defaults (the runs with "
+        + "; ".join(f"`{v}`" for v in variants)
+        + " are in the summary above and in the raw figures):\n\n"
+    )
+
+
 def _noise_note(rows: list[dict]) -> str:
     """Return what the tristim rows' simulated meter noise was, when not only the default."""
     noises = sorted({r.get("noise", "default") for r in rows if r["tool"] == "tristim"})
@@ -519,13 +539,13 @@ calibration + profile) against `dispcal -ql`'s calibration alone:
 
 {summary(rows) or "(no tristim rows)"}
 
-{table(rows)}
+{_per_run_note(rows)}{table(_per_run(rows))}
 
 Issue 10's goals (readings: the whole tristim run under `dispcal -ql`'s calibration alone,
 the calibration part at most a third of it; accuracy: each of white ΔE, grey ΔC* mean and
 max, tone ΔE mean and max at most `dispcal -qm`'s + 0.05):
 
-{goals(rows) or "(no tristim rows)"}
+{goals(_per_run(rows)) or "(no tristim rows)"}
 
 ![readings against calibration error](calibration_benchmark.png)
 """
@@ -594,8 +614,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\n{seconds:.0f} s", file=sys.stderr)
     if args.no_docs:
         return 0
-    out = args.out_root
+    out = args.out_root.resolve()
     json_path = out / "bench" / "results" / f"calibration_compare-{dt.date.today()}.json"
+    if args.from_json and args.from_json.resolve().is_relative_to(out):
+        json_path = args.from_json.resolve()  # the figures shown are that file's
     args.json_rel = json_path.relative_to(out).as_posix()
     raw = {"seconds": round(seconds, 1), "commit": args.commit, "fake_icc_error": args.fake_errors,
            "rows": rows}  # fmt: skip
