@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from calib.colorimetry import D50_XYZ
 from calib.gamut.cielab import EPSILON, LAB_JACOBIAN, f, f_prime
-from calib.gamut.hull import hull_triangles, intersection_boundary
+from calib.gamut.hull import hull_planes, hull_triangles, intersection_boundary
 from calib.gamut.limits import GamutLimitError
 
 if TYPE_CHECKING:
@@ -252,10 +252,19 @@ def volume_Lab_polytope(
 
 
 def polytope_halfspaces(vertices_XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Return the ``(K, 4)`` rows ``(n, c)`` of a convex hull, inside where ``n·x + c <= 0``."""
+    """Return the ``(K, 4)`` rows ``(n, c)`` of a convex hull, inside where ``n·x + c <= 0``.
+
+    In numpy (:func:`calib.gamut.hull.hull_planes`, one row a facet) for the few points of
+    a reference gamut, when its facets close; by qhull otherwise (a row a triangle).
+    """
+    vertices = np.asarray(vertices_XYZ, dtype=np.float64).reshape(-1, 3)
+    closed = hull_triangles(vertices)
+    planes = hull_planes(vertices) if closed is not None and len(closed) else None
+    if planes is not None:
+        return planes
     from scipy.spatial import ConvexHull
 
-    return np.asarray(ConvexHull(vertices_XYZ).equations, dtype=np.float64)
+    return np.asarray(ConvexHull(vertices).equations, dtype=np.float64)
 
 
 def volume_Lab_polytopes_intersection(

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast
 from calib.errors import CalibError
 from calib.model.lut.grid import A_CURVE_ENTRIES, OPPONENT, Lab_slope, grid_nodes
+from calib.model.lut.nearest import KDTree
 from profiles.icc.clut import CLUT, tetrahedral_weights
 from profiles.icc.curves import Curve, TabulatedCurve
 from profiles.icc.lut import PCS_XYZ_SCALE, LutBToA, PCS_encoded_to_XYZ, XYZ_to_PCS_encoded
@@ -113,8 +114,6 @@ def _invert(
     from the better of ``guess_RGB`` and the nearest of 17³ device samples;
     then mapped back through the inverse A curves.
     """
-    from scipy.spatial import cKDTree
-
     clut = model.a2b.clut
     a_curves = _tabulated(model.a2b.a_curves)
     assert clut is not None
@@ -127,7 +126,7 @@ def _invert(
     Lab_target = Lab_target * np.array([_CLIP_LIGHTNESS_WEIGHT, 1.0, 1.0])
     seeds = to_drive(grid_nodes(17))
     seeds_Lab, _ = _Lab(table, g, seeds)
-    distance, nearest = cKDTree(seeds_Lab).query(Lab_target)
+    distance, nearest = KDTree.build(seeds_Lab).query(Lab_target)
     drive = to_drive(guess_RGB)
     Lab, guessed = _Lab(table, g, drive)
     use_seed = distance < np.linalg.norm(Lab - Lab_target, axis=1)
