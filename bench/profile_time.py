@@ -36,14 +36,15 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 MATRIX_MODEL = "matrix-gog"
-#: What the commands import: the matrix model's none of scipy (its fit is
-#: calib/model/solve.py, its gamut report calib/gamut/hull.py); ``auto`` scipy.spatial
-#: (the lut's inverse table, cKDTree; the lut is its choice on these files).
+#: What the commands import: none of scipy (the fits are calib/model/solve.py, the matrix
+#: gamut report calib/gamut/hull.py, the lut's inverse table its own k-d tree,
+#: calib/model/lut/nearest.py, and its mesh report calib/gamut/hull.py's planes).
 IMPORTS = (
     "import calib.commands.profile, calib.calibrate, calib.fit, calib.model, calib.verify, "
     "calib.gamut, calib.report, profiles.icc, profiles.lcms"
 )
-IMPORTS_AUTO = IMPORTS + ", scipy.spatial"
+#: ``auto``'s: the lut modules too (the lut is its choice on these files).
+IMPORTS_AUTO = IMPORTS + ", calib.model.lut, calib.model.lut.inverse, calib.gamut.mesh"
 
 
 def environment(root: Path = ROOT) -> dict[str, str]:
@@ -156,12 +157,12 @@ def where_the_time_goes(ti3: Path, folder: Path) -> list[str]:
     lines = [
         f"  interpreter + imports alone: {timed([sys.executable, '-c', IMPORTS], folder):.2f} s "
         f"({MATRIX_MODEL}'s), {timed([sys.executable, '-c', IMPORTS_AUTO], folder):.2f} s "
-        "(auto's, with scipy.spatial)"
+        "(auto's, with the lut modules)"
     ]
     script = (
         "import collections, sys, time, warnings\n"
         "from pathlib import Path\n"
-        "import calib.model, calib.verify, scipy.spatial  # the times below without imports\n"
+        "import calib.model, calib.verify, calib.model.lut.inverse  # times without imports\n"
         "from calib.calibrate import profile_file\n"
         "from calib.specs import FitSpec\n"
         "real = calib.model.fit_display_model\n"
