@@ -30,6 +30,9 @@ from typing import cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from calib.lut3d.oklab import Oklab_to_PCS, PCS_to_Oklab
+from calib.lut3d.surface_table import surface_table_boundary
+
 __all__ = [
     "ANCHOR_SHARES",
     "COMPRESS_KNEE",
@@ -55,6 +58,10 @@ _COMPRESS_POWER = 2.0
 #: Bisection steps along a line (chroma found to 2^-30 of the bracket).
 _BISECTION_STEPS = 30
 
+#: Halvings before a line's crossing is sought on one straight piece of a surface table.
+_BRACKET_STEPS = 10
+_REST_STEPS = _BISECTION_STEPS - _BRACKET_STEPS
+
 #: Colours bisected together (their arrays stay in the processor's cache).
 _CHUNK = 8192
 
@@ -76,53 +83,6 @@ _LINEAR_TOLERANCE = 1e-6
 Inside = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
 
 
-#: Oklab's XYZ (D65) → LMS and LMS' → Lab matrices (Ottosson 2020, as colour-science's
-#: ``colour.models.oklab`` has them; tested equal).
-_OKLAB_XYZ_TO_LMS = (
-    (0.8189330101, 0.3618667424, -0.1288597137),
-    (0.0329845436, 0.9293118715, 0.0361456387),
-    (0.0482003018, 0.2643662691, 0.6338517070),
-)
-_OKLAB_LMS_TO_LAB = (
-    (0.2104542553, 0.7936177850, -0.0040720468),
-    (1.9779984951, -2.4285922050, 0.4505937099),
-    (0.0259040371, 0.7827717662, -0.8086757660),
-)
-
-#: CIE D65, xy (the CIE 1931 observer's, as colour-science's ``CCS_ILLUMINANTS``).
-_D65_xy = (0.3127, 0.3290)
-
-
-def _matrices() -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    from calib.colorimetry import D50_XYZ
-    from profiles.icc.build import matrix_adaptation_Bradford
-
-    x, y = _D65_xy
-    D65 = np.array([x / y, 1.0, (1.0 - x - y) / y])
-    adapt = matrix_adaptation_Bradford(np.asarray(D50_XYZ), D65)
-    to_LMS = np.asarray(np.asarray(_OKLAB_XYZ_TO_LMS) @ adapt, dtype=np.float64)
-    inverse = np.asarray(np.linalg.inv(to_LMS), dtype=np.float64)
-    return to_LMS, inverse, np.asarray(_OKLAB_LMS_TO_LAB, dtype=np.float64)
-
-
-_PCS_TO_LMS, _LMS_TO_PCS, _LMS_TO_LAB = _matrices()
-_LAB_TO_LMS = np.linalg.inv(_LMS_TO_LAB)
-
-
-def PCS_to_Oklab(XYZ: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Return Oklab (L 0..1 for black..white) of PCS XYZ (..., 3), D50, white Y = 1.
-
-    >>> [round(abs(float(v)), 3) for v in PCS_to_Oklab(np.array([0.9642, 1.0, 0.8249]))]
-    [1.0, 0.0, 0.0]
-    """
-    return np.cbrt(XYZ @ _PCS_TO_LMS.T) @ _LMS_TO_LAB.T
-
-
-def Oklab_to_PCS(Lab: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Return PCS XYZ (..., 3) of Oklab; the inverse of :func:`PCS_to_Oklab`."""
-    return ((Lab @ _LAB_TO_LMS.T) ** 3) @ _LMS_TO_PCS.T
-
-
 def linear_range_boundary(XYZ_to_linear: ArrayLike, low: ArrayLike, high: ArrayLike) -> Inside:
     """Return the predicate of a matrix gamut: linear = M·XYZ inside [low, high] per channel."""
     matrix = np.asarray(XYZ_to_linear, dtype=np.float64)
@@ -134,130 +94,6 @@ def linear_range_boundary(XYZ_to_linear: ArrayLike, low: ArrayLike, high: ArrayL
         return np.all((linear >= low) & (linear <= high), axis=-1)
 
     return inside
-
-
-class _SurfaceTable:
-    """The gamut predicate of :func:`surface_table_boundary` (Oklab chroma under a table).
-
-    Called on PCS XYZ as any :data:`Inside`; :meth:`line` tests points along lines of
-    constant hue through the neutral axis for :func:`_largest_inside`, with what stays
-    the same along a line (its hue's place in the table, its chroma per unit) worked out
-    once instead of at every bisection step.
-    """
-
-    def __init__(self, table: NDArray[np.float64], L_low: float, L_high: float) -> None:
-        self.table = table
-        self.L_low, self.L_high = L_low, L_high
-        L_bins = table.shape[0]
-        self.L_centres = L_low + (np.arange(L_bins) + 0.5) * (L_high - L_low) / L_bins
-
-    def __call__(self, XYZ: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Return which PCS XYZ colours (..., 3) lie inside."""
-        return self.inside_Oklab(PCS_to_Oklab(XYZ))
-
-    def inside_Oklab(self, lab: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Return which Oklab colours (..., 3) lie inside."""
-        return self._inside(
-            lab[..., 0], lab[..., 1], lab[..., 2], np.hypot(lab[..., 1], lab[..., 2])
-        )
-
-    def _hue(
-        self, a: NDArray[np.float64], b: NDArray[np.float64]
-    ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
-        h_bins = self.table.shape[1]
-        hue = np.mod(np.arctan2(b, a), 2 * np.pi) / (2 * np.pi) * h_bins
-        j0 = np.floor(hue - 0.5).astype(int)
-        t = hue - 0.5 - j0
-        return np.mod(j0, h_bins), np.mod(j0 + 1, h_bins), t
-
-    def _limit(
-        self,
-        L: NDArray[np.float64],
-        j0: NDArray[np.intp],
-        j1: NDArray[np.intp],
-        t: NDArray[np.float64],
-    ) -> NDArray[np.float64]:
-        L_bins, h_bins = self.table.shape
-        rows = np.interp(L, self.L_centres, np.arange(L_bins, dtype=np.float64))
-        i0 = np.clip(np.floor(rows).astype(int), 0, L_bins - 2)
-        u = np.clip(rows - i0, 0.0, 1.0)
-        flat = self.table.ravel()
-        below, above = i0 * h_bins, (i0 + 1) * h_bins
-        return (1 - u) * ((1 - t) * flat[below + j0] + t * flat[below + j1]) + u * (
-            (1 - t) * flat[above + j0] + t * flat[above + j1]
-        )
-
-    def _inside(
-        self,
-        L: NDArray[np.float64],
-        a: NDArray[np.float64],
-        b: NDArray[np.float64],
-        chroma: NDArray[np.float64],
-    ) -> NDArray[np.bool_]:
-        limit = self._limit(L, *self._hue(a, b))
-        in_L = (L >= self.L_low - 1e-9) & (L <= self.L_high + 1e-9)
-        return in_L & (chroma <= limit + 1e-9)
-
-    def line(
-        self, anchor_L: NDArray[np.float64], offset: NDArray[np.float64]
-    ) -> Callable[[NDArray[np.float64]], NDArray[np.bool_]]:
-        """Return the test of the points anchor + s·offset (anchor neutral at ``anchor_L``)."""
-        j0, j1, t = self._hue(offset[:, 1], offset[:, 2])
-        C = np.hypot(offset[:, 1], offset[:, 2])
-        L_offset = offset[:, 0]
-
-        def test(s: NDArray[np.float64]) -> NDArray[np.bool_]:
-            L = anchor_L + s * L_offset
-            in_L = (L >= self.L_low - 1e-9) & (L <= self.L_high + 1e-9)
-            return in_L & (s * C <= self._limit(L, j0, j1, t) + 1e-9)
-
-        return test
-
-    def largest_at_own_lightness(
-        self, Lab: NDArray[np.float64], low: NDArray[np.float64], high: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """Return the largest s in [low, high] with (L, s·a, s·b) inside, else ``low``.
-
-        At a colour's own lightness the table's limit does not move with s: s is the
-        limit over the chroma, exactly (what bisection finds to 2^-30).
-        """
-        L, C = Lab[:, 0], np.hypot(Lab[:, 1], Lab[:, 2])
-        limit = self._limit(L, *self._hue(Lab[:, 1], Lab[:, 2])) + 1e-9
-        in_L = (L >= self.L_low - 1e-9) & (L <= self.L_high + 1e-9)
-        with np.errstate(divide="ignore"):
-            s = np.where(C > 0, limit / np.where(C > 0, C, 1.0), np.inf)
-        return np.where(in_L, np.clip(s, low, high), low)
-
-
-def surface_table_boundary(
-    RGB_to_PCS: Callable[[NDArray[np.float64]], NDArray[np.float64]],
-    points_per_edge: int = 65,
-    L_bins: int = 96,
-    h_bins: int = 180,
-) -> Inside:
-    """Return an approximate gamut predicate: Oklab chroma under the surface's maximum.
-
-    The RGB cube's surface (``points_per_edge`` a side) is taken through ``RGB_to_PCS``;
-    the most chroma found in each (L, h) bin is the boundary there, interpolated
-    bilinearly (hue wraps round). Lightness outside the surface's range is outside.
-    """
-    from calib.gamut.mesh import cube_surface_mesh
-
-    RGB, _ = cube_surface_mesh(points_per_edge)
-    Lab = PCS_to_Oklab(RGB_to_PCS(RGB))
-    L_low, L_high = float(Lab[:, 0].min()), float(Lab[:, 0].max())
-    C = np.hypot(Lab[:, 1], Lab[:, 2])
-    h = np.mod(np.arctan2(Lab[:, 2], Lab[:, 1]), 2 * np.pi)
-    i = np.clip(((Lab[:, 0] - L_low) / (L_high - L_low) * L_bins).astype(int), 0, L_bins - 1)
-    j = np.clip((h / (2 * np.pi) * h_bins).astype(int), 0, h_bins - 1)
-    table = np.zeros((L_bins, h_bins))
-    np.maximum.at(table, (i, j), C)
-    for column in range(h_bins):  # bins no surface point fell in: interpolated along L
-        filled = table[:, column] > 0
-        if 0 < filled.sum() < L_bins:
-            rows = np.arange(L_bins)
-            table[:, column] = np.interp(rows, rows[filled], table[filled, column])
-    return _SurfaceTable(table, L_low, L_high)
 
 
 def _line_test(
@@ -303,14 +139,39 @@ def _largest_inside(
     for start in range(0, len(rows), _CHUNK):  # a chunk's arrays stay in the cache
         chunk = rows[start : start + _CHUNK]
         test = _line_test(inside, anchor_L[chunk], offset[chunk])
-        below, above = low[chunk], high[chunk]
-        for _ in range(_BISECTION_STEPS):
-            middle = 0.5 * (below + above)
-            good = test(middle)
-            below = np.where(good, middle, below)
-            above = np.where(good, above, middle)
-        found[chunk] = below
+        crossing = getattr(test, "crossing", None)
+        if crossing is None:
+            found[chunk] = _bisect(test, low[chunk], high[chunk], _BISECTION_STEPS)[0]
+            continue
+        # a few halvings bring the bracket onto one straight piece of the limit: there
+        # the crossing is exact; elsewhere the halvings go on
+        below, above = _bisect(test, low[chunk], high[chunk], _BRACKET_STEPS)
+        exact, straight = crossing(below, above)
+        # just inside, as far as the full bisection would stop short of the edge: a
+        # point on the edge itself is inside or not by rounding
+        exact = np.maximum(below, exact - (above - below) * 2.0**-_REST_STEPS)
+        straight &= test(exact)
+        found[chunk[straight]] = exact[straight]
+        rest = chunk[~straight]
+        if len(rest):
+            test = _line_test(inside, anchor_L[rest], offset[rest])
+            found[rest] = _bisect(test, below[~straight], above[~straight], _REST_STEPS)[0]
     return found
+
+
+def _bisect(
+    test: Callable[[NDArray[np.float64]], NDArray[np.bool_]],
+    below: NDArray[np.float64],
+    above: NDArray[np.float64],
+    steps: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Return the bracket [below, above] halved ``steps`` times toward ``test``'s edge."""
+    for _ in range(steps):
+        middle = 0.5 * (below + above)
+        good = test(middle)
+        below = np.where(good, middle, below)
+        above = np.where(good, above, middle)
+    return below, above
 
 
 def _compress_chroma(

@@ -70,25 +70,25 @@ def _tetrahedra(nodes: NDArray[np.float64]) -> NDArray[np.float64]:
     Column ``cell · 8 + code`` is the tetrahedron :data:`_ORDERS` names by ``code``.
     """
     cells = nodes.shape[0] - 1
-    index = np.arange(cells)
-    i, j, k = (a.ravel() for a in np.meshgrid(index, index, index, indexing="ij"))
-    maps = np.zeros((cells**3, len(_ORDERS), 3, 4))
+
+    def shifted(corner: tuple[int, int, int]) -> NDArray[np.float64]:
+        """Return each cell's node at ``corner`` (0 or 1 along each axis), (cells³, 3)."""
+        i, j, k = corner
+        return nodes[i : i + cells, j : j + cells, k : k + cells].reshape(-1, 3)
+
+    maps = np.zeros((12, cells**3, len(_ORDERS)))
+    origin = shifted((0, 0, 0)).T
     for code, order in enumerate(_ORDERS):
         if len(set(order)) < 3:
             continue
-        corner = np.stack([i, j, k], axis=1)
-        maps[:, code, :, 3] = nodes[i, j, k]
+        maps[9:, :, code] = origin
+        corner, previous = [0, 0, 0], origin
         for axis in order:
-            step = corner.copy()
-            step[:, axis] += 1
-            maps[:, code, :, axis] = (
-                nodes[step[:, 0], step[:, 1], step[:, 2]]
-                - nodes[corner[:, 0], corner[:, 1], corner[:, 2]]
-            )
-            corner = step
-    slopes = maps[:, :, :, :3].reshape(-1, 9)
-    corners = maps[:, :, :, 3].reshape(-1, 3)
-    return np.ascontiguousarray(np.concatenate([slopes, corners], axis=1).T)
+            corner[axis] = 1
+            here = shifted((corner[0], corner[1], corner[2])).T
+            maps[axis:9:3, :, code] = here - previous  # rows 3·k + axis: output k
+            previous = here
+    return maps.reshape(12, -1)
 
 
 class TetrahedralA2B:

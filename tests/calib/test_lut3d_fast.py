@@ -9,7 +9,7 @@ import numpy as np
 from colour.models.oklab import MATRIX_1_XYZ_TO_LMS, MATRIX_2_LMS_TO_LAB
 
 from calib.colorimetry import D50_XYZ
-from calib.lut3d.gamut_map import (
+from calib.lut3d.oklab import (
     _OKLAB_LMS_TO_LAB,
     _OKLAB_XYZ_TO_LMS,
     Oklab_to_PCS,

@@ -168,3 +168,22 @@ def test_the_surface_tables_largest_chroma_at_a_colours_lightness_is_the_bisecti
     bisected = _largest_inside(Lab, lambda XYZ: inside(XYZ), low, high)  # no shortcut
     assert 0.1 < np.mean(exact < 1.0) < 0.99
     np.testing.assert_allclose(exact, bisected, atol=1e-8)
+
+
+def test_the_surface_tables_crossing_toward_a_grey_is_the_bisections() -> None:
+    forward = forward_of(_lut16())
+    inside = surface_table_boundary(lambda RGB: forward(np.ascontiguousarray(RGB.T))[0].T)
+    rng = np.random.default_rng(9)
+    Lab = PCS_to_Oklab(reference_RGB_to_PCS("display-p3", rng.random((3000, 3))))
+    low, high = np.zeros(len(Lab)), np.ones(len(Lab))
+    for share in (0.25, 1.0):
+        anchor_L = Lab[:, 0] + share * (0.5 - Lab[:, 0])
+        exact = _largest_inside(Lab, inside, low, high, anchor_L)
+        bisected = _largest_inside(Lab, lambda XYZ: inside(XYZ), low, high, anchor_L)
+        assert 0.1 < np.mean(exact < 1.0) < 0.99
+        np.testing.assert_allclose(exact, bisected, atol=1e-8)
+        # just inside, as the bisection's points are (on the edge, rounding decides)
+        point = exact[:, None] * Lab
+        point[:, 0] += (1.0 - exact) * anchor_L
+        found = exact > 0
+        assert np.all(inside(Oklab_to_PCS(point[found])))
