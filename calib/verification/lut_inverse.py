@@ -58,8 +58,6 @@ _FLAT_STEPS = (1e-3, 1e-2)
 _WHITE = np.asarray(D50_XYZ, dtype=np.float64)
 _EPSILON = (6.0 / 29.0) ** 3
 _KAPPA_SLOPE = 1.0 / (3.0 * (6.0 / 29.0) ** 2)
-#: ∂(L*, a*, b*)/∂(fx, fy, fz).
-_LAB_OF_F = np.array([[0.0, 116.0, 0.0], [500.0, -500.0, 0.0], [0.0, 200.0, -200.0]])
 
 
 def Lab_and_jacobian(
@@ -73,16 +71,22 @@ def Lab_and_jacobian(
     root = np.cbrt(t)
     linear = t > _EPSILON
     f = np.where(linear, root, t * _KAPPA_SLOPE + 4.0 / 29.0)
-    slope = np.where(linear, 1.0 / (3.0 * np.maximum(root, 6.0 / 29.0) ** 2), _KAPPA_SLOPE)
-    Lab = np.stack([116.0 * f[1] - 16.0, 500.0 * (f[0] - f[1]), 200.0 * (f[1] - f[2])])
-    f_jacobian = XYZ_jacobian * (slope / _WHITE[:, None])[:, None, :]
-    Lab_jacobian = np.stack(
-        [
-            116.0 * f_jacobian[1],
-            500.0 * (f_jacobian[0] - f_jacobian[1]),
-            200.0 * (f_jacobian[1] - f_jacobian[2]),
-        ]
-    )
+    with np.errstate(divide="ignore", invalid="ignore"):  # t = 0 is on the linear part
+        slope = np.where(linear, root / (3.0 * t), _KAPPA_SLOPE) / _WHITE[:, None]
+    Lab = np.empty_like(f)
+    np.multiply(f[1], 116.0, out=Lab[0])
+    Lab[0] -= 16.0
+    np.subtract(f[0], f[1], out=Lab[1])
+    Lab[1] *= 500.0
+    np.subtract(f[1], f[2], out=Lab[2])
+    Lab[2] *= 200.0
+    f_jacobian = XYZ_jacobian * slope[:, None, :]
+    Lab_jacobian = np.empty_like(f_jacobian)
+    np.multiply(f_jacobian[1], 116.0, out=Lab_jacobian[0])
+    np.subtract(f_jacobian[0], f_jacobian[1], out=Lab_jacobian[1])
+    Lab_jacobian[1] *= 500.0
+    np.subtract(f_jacobian[1], f_jacobian[2], out=Lab_jacobian[2])
+    Lab_jacobian[2] *= 200.0
     return Lab, Lab_jacobian
 
 
@@ -118,9 +122,8 @@ def _step(
     jacobian: NDArray[np.float64], gradient: NDArray[np.float64], damping: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """Return the damped Gauss-Newton steps (3, N): (JᵀJ + λI) s = −g, by Cramer's rule."""
-    a, b, c = (np.sum(jacobian[:, 0] * jacobian[:, i], axis=0) for i in range(3))
-    d, e = (np.sum(jacobian[:, 1] * jacobian[:, i], axis=0) for i in (1, 2))
-    f = np.sum(jacobian[:, 2] * jacobian[:, 2], axis=0)
+    normal = np.einsum("kin,kjn->ijn", jacobian, jacobian)
+    (a, b, c), (d, e), f = normal[0], normal[1, 1:], normal[2, 2]
     a, d, f = a + damping, d + damping, f + damping
     co_a, co_b, co_c = d * f - e * e, c * e - b * f, b * e - c * d
     co_d, co_e, co_f = a * f - c * c, b * c - a * e, a * d - b * b
@@ -171,7 +174,7 @@ def _solve_chunk(
             break
         error = Lab - goal
         cost = np.sum(error**2, axis=0)
-        gradient = np.sum(jacobian * error[:, None, :], axis=0)
+        gradient = np.einsum("kin,kn->in", jacobian, error)
         # channels on a face of the cube that the descent pushes outward are held
         free = ~(((here <= 0.0) & (gradient > 0.0)) | ((here >= 1.0) & (gradient < 0.0)))
         trial = np.clip(here + _step(jacobian * free[None], gradient * free, damping), 0.0, 1.0)
