@@ -138,6 +138,36 @@ def _step(
     )
 
 
+def _trial(
+    jacobian: NDArray[np.float64],
+    error: NDArray[np.float64],
+    gradient: NDArray[np.float64],
+    free: NDArray[np.bool_],
+    here: NDArray[np.float64],
+    damping: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Return the next RGB to try (3, n): the damped step, kept inside the cube.
+
+    Channels the step would take out of the cube stop on its face, and the others are
+    solved again for that (the same linear model, no new evaluation): a colour out of
+    gamut then lands where the model puts its nearest point on the face, not where
+    clipping the first step left it.
+    """
+    step = _step(jacobian * free[None], gradient * free, damping)
+    trial = here + step
+    hit = (trial < 0.0) | (trial > 1.0)
+    rows = np.flatnonzero(np.any(hit, axis=0))
+    if len(rows) == 0:
+        return trial
+    J, hit_rows = jacobian[:, :, rows], hit[:, rows]
+    fixed = np.where(hit_rows, np.clip(trial[:, rows], 0.0, 1.0) - here[:, rows], 0.0)
+    moved_error = error[:, rows] + np.einsum("kin,in->kn", J, fixed)
+    rest = free[:, rows] & ~hit_rows
+    again = _step(J * rest[None], np.einsum("kin,kn->in", J, moved_error) * rest, damping[rows])
+    trial[:, rows] = here[:, rows] + fixed + again * rest
+    return np.clip(trial, 0.0, 1.0)
+
+
 def solve(
     forward: Forward, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -177,7 +207,7 @@ def _solve_chunk(
         gradient = np.einsum("kin,kn->in", jacobian, error)
         # channels on a face of the cube that the descent pushes outward are held
         free = ~(((here <= 0.0) & (gradient > 0.0)) | ((here >= 1.0) & (gradient < 0.0)))
-        trial = np.clip(here + _step(jacobian * free[None], gradient * free, damping), 0.0, 1.0)
+        trial = _trial(jacobian, error, gradient, free, here, damping)
         trial_Lab, trial_jacobian = _evaluate(forward, trial)
         trial_cost = np.sum((trial_Lab - goal) ** 2, axis=0)
         better = trial_cost < cost
