@@ -35,6 +35,11 @@ __all__ = [
 #: Entries of the calibration curves written (.cal, vcgt) and loaded.
 CURVE_ENTRIES = 1024
 
+#: How far above dispcal's least black at the moved hue the black may be raised (the
+#: model's reach near black is not exact; on ``ips`` K = 1 needs 0.42 cd/m² where the
+#: least is 0.38).
+HUED_BLACK_HEADROOM = 2.0
+
 
 @dataclass(frozen=True)
 class ResolvedTarget:
@@ -173,17 +178,27 @@ def _hued_black(
     white_cd_m2: float,
 ) -> tuple[NDArray[np.float64], str | None]:
     """The darkest black whose chromaticity is ``share`` of the way from the display's
-    black's to ``white_xy`` that the model reaches (searched up to 2 % of the white), and a
-    note saying so; the display's black and None where none is reached."""
+    black's to ``white_xy`` that the model reaches, and a note saying so; the display's
+    black and None where none is reached.
+
+    The search goes up to 2 % of the white, and to at most :data:`HUED_BLACK_HEADROOM`
+    times the luminance dispcal aims at: the least at that chromaticity whose X, Y and Z
+    are each at least the measured black's (what adding light to the black can reach). A
+    model that is wrong near black (a WOLED's, whose black it puts 500 times too bright)
+    would otherwise raise the black far past that.
+    """
     from calib.colorimetry import xy_from_XYZ
 
     native_xy = xy_from_XYZ(black)
     xy = native_xy + share * (np.asarray(white_xy, dtype=np.float64) - native_xy)
-    Y = black[1] * np.geomspace(1.0, max(0.02 * white_cd_m2 / black[1], 1.01), 97)[1:]
-    met = _reachable(model, Y[:, None] * white_direction(xy))
+    direction = white_direction(xy)
+    needed = float(np.max(black / direction))  # dispcal.c: "as high as necessary"
+    top = min(0.02 * white_cd_m2, HUED_BLACK_HEADROOM * needed)
+    Y = black[1] * np.geomspace(1.0, max(top / black[1], 1.01), 97)[1:]
+    met = _reachable(model, Y[:, None] * direction)
     if not met.any():
         return black, None
-    found = white_direction(xy) * float(Y[int(np.argmax(met))])
+    found = direction * float(Y[int(np.argmax(met))])
     return found, (
         f"the black's hue moved {share:g} of the way to the white's: the black is "
         f"{found[1]:.3g} cd/m² (the display's own {black[1]:.3g})"

@@ -86,3 +86,40 @@ def test_auto_moves_the_ips_black_part_of_the_way_in_two_passes(tmp_path: Path) 
     passes = refinement.refinement.passes
     assert len(passes[0].v) == 17 and all(p.v[0] == 0.0 for p in passes)
     assert [len(p.v) for p in passes[1:]] in ([], [14])
+
+
+class _Additive:
+    """An additive display model: sRGB primaries at 100 cd/m², gamma 2.2, a bluish leak."""
+
+    def __init__(self, leak_cd_m2: float) -> None:
+        import colour
+
+        self._M = colour.models.RGB_COLOURSPACE_sRGB.matrix_RGB_to_XYZ * 100.0
+        self._leak = np.array([0.9, 1.0, 2.0]) * leak_cd_m2
+
+    @property
+    def white_XYZ_cd_m2(self) -> np.ndarray:
+        return self.XYZ_cd_m2(np.ones(3))
+
+    def XYZ_cd_m2(self, RGB: object) -> np.ndarray:
+        drive = np.clip(np.asarray(RGB, dtype=np.float64), 0.0, 1.0) ** 2.2
+        return drive @ self._M.T + self._leak
+
+
+def test_the_black_is_raised_no_further_than_twice_dispcals_least() -> None:
+    from calib.calibration.curves import resolve_target
+
+    target = parse_target("0.3127,0.3290", "native", "gamma:2.2", 1.0, 1.0)
+    model = _Additive(0.2)
+    black = model.XYZ_cd_m2(np.zeros(3))
+    direction = np.array([0.3127 / 0.3290, 1.0, (1 - 0.3127 - 0.3290) / 0.3290])
+    least = float(np.max(black / direction))  # dispcal's: each of X, Y, Z at least the black's
+    resolved = resolve_target(model, target, black_XYZ_cd_m2=black)
+    assert not resolved.native_black
+    assert least <= resolved.black_cd_m2 <= 1.1 * least  # an additive model reaches it
+    # a measured black 100 times darker than the model's: the model cannot reach the moved
+    # hue within twice the least that black needs, so the display's own black is kept
+    dark = black / 100.0
+    kept = resolve_target(model, target, black_XYZ_cd_m2=dark)
+    assert kept.native_black and kept.black_cd_m2 == pytest.approx(dark[1])
+    assert any("cannot be moved" in note for note in kept.notes)
