@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 __all__ = ["KDTree"]
 
 #: Points a leaf holds, about.
-_LEAF_SIZE = 6
+_LEAF_SIZE = 10
 
 
 @dataclass(frozen=True)
