@@ -138,6 +138,22 @@ def _step(
     )
 
 
+def _solve_general(matrix: NDArray[np.float64], right: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Solve the systems (3, 3, N) x = (3, N) by Cramer's rule; NaN where singular."""
+    (a, b, c), (d, e, f), (g, h, i) = matrix
+    co_a, co_b, co_c = e * i - f * h, f * g - d * i, d * h - e * g
+    determinant = a * co_a + b * co_b + c * co_c
+    x, y, z = right
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.stack(
+            [
+                co_a * x + (c * h - b * i) * y + (b * f - c * e) * z,
+                co_b * x + (a * i - c * g) * y + (c * d - a * f) * z,
+                co_c * x + (b * g - a * h) * y + (a * e - b * d) * z,
+            ]
+        ) / np.where(determinant != 0, determinant, np.nan)
+
+
 def _trial(
     jacobian: NDArray[np.float64],
     error: NDArray[np.float64],
@@ -197,9 +213,15 @@ def _solve_chunk(
     result_Lab = np.empty_like(goal)
     index = np.arange(RGB.shape[1])
     here = RGB
-    Lab, jacobian = _evaluate(forward, here)
+    here_XYZ, XYZ_jacobian = forward(here)
+    XYZ_jacobian = _unflatten(forward, here, here_XYZ, XYZ_jacobian)
+    Lab, jacobian = Lab_and_jacobian(here_XYZ, XYZ_jacobian)
+    # the first step straight for the colour, in XYZ (where the profile is piecewise
+    # affine: exact when the start lies on the solution's piece), if that stays in the cube
+    newton = here + _solve_general(XYZ_jacobian, XYZ - here_XYZ)
+    newton_inside = np.all((newton >= 0.0) & (newton <= 1.0), axis=0)
     damping = np.full(RGB.shape[1], _DAMPING[0])
-    for _ in range(ITERATIONS):
+    for iteration in range(ITERATIONS):
         if len(index) == 0:
             break
         error = Lab - goal
@@ -208,6 +230,8 @@ def _solve_chunk(
         # channels on a face of the cube that the descent pushes outward are held
         free = ~(((here <= 0.0) & (gradient > 0.0)) | ((here >= 1.0) & (gradient < 0.0)))
         trial = _trial(jacobian, error, gradient, free, here, damping)
+        if iteration == 0:
+            trial = np.where(newton_inside, newton, trial)
         trial_Lab, trial_jacobian = _evaluate(forward, trial)
         trial_cost = np.sum((trial_Lab - goal) ** 2, axis=0)
         better = trial_cost < cost
