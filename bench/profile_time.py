@@ -11,9 +11,11 @@ profile`` with ``--model auto`` and with one matrix model, one command after the
 (nothing in parallel), and the wall time of each command is taken: interpreter start-up,
 imports, fit, profile writing and gamut report included. The medians over the rounds are
 printed as a table with the ratio colprof / calib (the issue 13 goal: 10 or more for
-``auto``). ``calib`` runs with one BLAS thread, as ``calib.cli.main`` sets it, and as
-colprof runs on one core. Then, once, where ``calib profile auto`` spends its time: the
-interpreter with the imports alone, and the fits per model (in process).
+``auto``), and beside them the medians of each command's CPU time (user + system, of the
+process and its children), which other jobs on the machine move far less. ``calib``
+runs with one BLAS thread, as ``calib.cli.main`` sets it, and as colprof runs on one
+core. Then, once, where ``calib profile auto`` spends its time: the interpreter with the
+imports alone, and the fits per model (in process).
 
 The calib commands run the code next to this script (``PYTHONPATH``); with ``--baseline``
 (a folder holding an older ``calib``, ``drivers`` and ``profiles``, e.g. ``git archive``
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -68,6 +71,16 @@ def run(command: list[str], cwd: Path, root: Path = ROOT) -> str:
     if result.returncode != 0:
         raise SystemExit(f"{' '.join(command)} failed: {result.stderr.strip()[-400:]}")
     return result.stdout
+
+
+def _children_cpu_s() -> float:
+    """User and system CPU time of the finished child processes so far, s.
+
+    On a shared machine a command's wall time grows with the other jobs; its CPU time
+    far less (caches and frequency aside), so both are printed.
+    """
+    used = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return used.ru_utime + used.ru_stime
 
 
 def timed(command: list[str], cwd: Path, root: Path = ROOT) -> float:
@@ -200,26 +213,36 @@ def main() -> None:
         files = args.ti3 or [measured_ti3(folder, display) for display in ("ips", "woled")]
         files = [shutil.copy(f, folder / Path(f).name) for f in files]
         times: dict[tuple[str, str], list[float]] = {}
+        cpu_times: dict[tuple[str, str], list[float]] = {}
         reports: dict[tuple[str, str], str] = {}
         loads = [os.getloadavg()[0]]
         for _ in range(args.rounds):
             for ti3 in map(Path, files):
                 for label, (command, root) in commands(ti3, folder, args.baseline).items():
+                    used = _children_cpu_s()
                     start = time.perf_counter()
                     reports[(ti3.stem, label)] = run(command, folder, root)
                     seconds = time.perf_counter() - start
                     times.setdefault((ti3.stem, label), []).append(seconds)
+                    cpu_times.setdefault((ti3.stem, label), []).append(_children_cpu_s() - used)
             loads.append(os.getloadavg()[0])
         print(
             "load average (1 min) at the start and after each round: "
             + ", ".join(f"{load:.2f}" for load in loads)
         )
-        print(f"| file | command | median wall (s), {args.rounds} rounds | colprof / this |")
-        print("|---|---|---|---|")
+        print(
+            f"| file | command | median wall (s), {args.rounds} rounds | colprof / this | "
+            "median CPU (s) | colprof / this, CPU |"
+        )
+        print("|---|---|---|---|---|---|")
         for (stem, label), values in times.items():
             colprof = statistics.median(times[(stem, "colprof -qm -as")])
-            median = statistics.median(values)
-            print(f"| {stem} | {label} | {median:.2f} | {colprof / median:.2f} |")
+            colprof_cpu = statistics.median(cpu_times[(stem, "colprof -qm -as")])
+            median, cpu = statistics.median(values), statistics.median(cpu_times[(stem, label)])
+            print(
+                f"| {stem} | {label} | {median:.2f} | {colprof / median:.2f} | {cpu:.2f} | "
+                f"{colprof_cpu / cpu:.2f} |"
+            )
         if args.baseline is not None:
             for ti3 in map(Path, files):
                 print(f"{ti3.stem}: this tree against the baseline")
