@@ -3,7 +3,8 @@
 Run by hand (not part of the test suite)::
 
     python bench/lut3d_compare.py [--presets ips,wide,woled,crosstalk] [--patches 250]
-        [--size 65] [--json RAW.json] [--chart docs/lut3d_benchmark.png] [--markdown OUT.md]
+        [--size 65] [--repeat N] [--json RAW.json] [--chart docs/lut3d_benchmark.png]
+        [--markdown OUT.md]
 
 For each simulated display: ``targen -d3 -f N`` makes a chart, the simulated colorimeter
 measures it (with its noise) into one ``.ti3``; from that file tristim builds a profile
@@ -19,7 +20,9 @@ the true white, Bradford to D50), ΔE2000. Colours are split by the true display
 surface_table_boundary`): in gamut (inside with 2 % chroma to spare), out of gamut
 (outside), and the thin band between (not scored). Times are wall-clock seconds of each
 command, one after the other; tristim's LUT time is also given in process (start-up and
-imports excluded), from the command's own ``--json`` summary.
+imports excluded), from the command's own ``--json`` summary. With ``--repeat N`` both LUT
+commands are timed N times, alternately (tristim, collink, tristim, ...), and the medians
+are reported (every run in the JSON): on a shared machine the load moves both.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
@@ -86,11 +90,14 @@ def measure(work: Path, preset: str, patches: int, seed: int) -> Path:
     return write_ti3(work / f"{preset}.ti3", RGB, XYZ, description=f"bench {preset}")
 
 
-def build_tristim(work: Path, preset: str, size: int) -> dict[str, object]:
-    profile_s, _ = timed(
-        [sys.executable, "-m", "calib", "profile", f"{preset}.ti3", "-o", f"{preset}-calib.icc"],
-        work,
-    )
+def build_tristim(work: Path, preset: str, size: int, profile: bool = True) -> dict[str, object]:
+    profile_s = float("nan")
+    if profile:
+        profile_s, _ = timed(
+            [sys.executable, "-m", "calib", "profile", f"{preset}.ti3", "-o",
+             f"{preset}-calib.icc"],
+            work,
+        )  # fmt: skip
     lut_s, out = timed(
         [sys.executable, "-m", "calib", "lut3d", f"{preset}-calib.icc", "-o",
          f"{preset}-calib.cube", "--source", "rec709", "--tone", "bt1886", "--size", str(size),
@@ -106,9 +113,11 @@ def build_tristim(work: Path, preset: str, size: int) -> dict[str, object]:
     }
 
 
-def build_argyll(work: Path, preset: str, size: int) -> dict[str, object]:
-    shutil.copy(work / f"{preset}.ti3", work / f"{preset}-argyll.ti3")
-    profile_s, _ = timed(["colprof", "-qm", f"{preset}-argyll"], work)
+def build_argyll(work: Path, preset: str, size: int, profile: bool = True) -> dict[str, object]:
+    profile_s = float("nan")
+    if profile:
+        shutil.copy(work / f"{preset}.ti3", work / f"{preset}-argyll.ti3")
+        profile_s, _ = timed(["colprof", "-qm", f"{preset}-argyll"], work)
     lut_s, _ = timed(
         ["collink", *COLLINK_ARGS, "-r", str(size), str(REC709_ICC), f"{preset}-argyll.icc",
          f"{preset}-link.icm"],
@@ -168,10 +177,27 @@ def score(truth: Truth, cube: Path, V: np.ndarray, target: np.ndarray) -> np.nda
     return delta_E2000(XYZ_to_Lab_fast(shown, D50), XYZ_to_Lab_fast(target, D50))
 
 
-def run_preset(work: Path, preset: str, args: argparse.Namespace) -> dict[str, object]:
+def retime(work: Path, preset: str, size: int, ours: dict, theirs: dict, repeat: int) -> None:
+    """Time both LUT commands ``repeat - 1`` more times, alternately; keep every time and
+    put the medians in ``lut_s`` (and ``lut_in_process_s``)."""
+    ours["lut_runs_s"], theirs["lut_runs_s"] = [ours["lut_s"]], [theirs["lut_s"]]
+    ours["lut_in_process_runs_s"] = [ours["lut_in_process_s"]]
+    for _ in range(repeat - 1):
+        again = build_tristim(work, preset, size, profile=False)
+        ours["lut_runs_s"].append(again["lut_s"])
+        ours["lut_in_process_runs_s"].append(again["lut_in_process_s"])
+        theirs["lut_runs_s"].append(build_argyll(work, preset, size, profile=False)["lut_s"])
+    ours["lut_s"] = float(np.median(ours["lut_runs_s"]))
+    ours["lut_in_process_s"] = float(np.median(ours["lut_in_process_runs_s"]))
+    theirs["lut_s"] = float(np.median(theirs["lut_runs_s"]))
+
+
+def run_preset(work: Path, preset: str, args: argparse.Namespace) -> dict[str, Any]:
     measure(work, preset, args.patches, args.seed)
     ours = build_tristim(work, preset, args.size)
     theirs = build_argyll(work, preset, args.size)
+    if args.repeat > 1:
+        retime(work, preset, args.size, ours, theirs, args.repeat)
     truth = Truth(preset)
     V = np.random.default_rng(args.seed + 1).random((args.colours, 3))
     target = truth.target(V)
@@ -179,7 +205,7 @@ def run_preset(work: Path, preset: str, args: argparse.Namespace) -> dict[str, o
     dE = {name: score(truth, Path(str(r["cube"])), V, target) for name, r in
           (("tristim", ours), ("collink", theirs))}  # fmt: skip
     gap = dE["tristim"][outside] - dE["collink"][outside]
-    record: dict[str, object] = {"preset": preset, "in_gamut_share": float(inside.mean()),
+    record: dict[str, Any] = {"preset": preset, "in_gamut_share": float(inside.mean()),
                                  "out_of_gamut_share": float(outside.mean())}  # fmt: skip
     for name, built in (("tristim", ours), ("collink", theirs)):
         record[name] = {
@@ -196,9 +222,10 @@ def _cell(stats: dict[str, float]) -> str:
 
 
 def markdown(records: list[dict], args: argparse.Namespace, commit: str) -> str:
+    runs = f"; LUT times the medians of {args.repeat} alternate runs" if args.repeat > 1 else ""
     lines = [
         f"Run of {time.strftime('%Y-%m-%d')}, tristim at {commit}; {args.patches}-patch "
-        f"charts, {args.size}³ LUTs, {args.colours} random Rec.709 colours per display.",
+        f"charts, {args.size}³ LUTs, {args.colours} random Rec.709 colours per display{runs}.",
         "",
         "| display | in gamut | tristim in gamut | collink in gamut | tristim out | "
         "collink out | worst excess out |",
@@ -261,6 +288,10 @@ def main() -> None:
     parser.add_argument("--size", type=int, default=65)
     parser.add_argument("--colours", type=int, default=5000)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--repeat", type=int, default=1,
+        help="time both LUT commands this many times, alternately, and report the medians",
+    )  # fmt: skip
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--chart", type=Path, default=None)
     parser.add_argument("--markdown", type=Path, default=None)
@@ -269,7 +300,7 @@ def main() -> None:
         ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
         check=False,
     ).stdout.strip()  # fmt: skip
-    records = []
+    records: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="lut3d-bench-") as folder:
         for preset in args.presets.split(","):
             records.append(run_preset(Path(folder), preset, args))
