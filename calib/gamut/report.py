@@ -46,12 +46,6 @@ from calib.gamut.limits import (
     check_report_sense,
     read_checked_profile,
 )
-from calib.gamut.mesh import (
-    POINTS_PER_EDGE,
-    cube_surface_mesh,
-    volume_Lab_mesh,
-    volume_Lab_mesh_in_polytope,
-)
 from calib.gamut.references import (
     cube_corners,
     parse_references,
@@ -184,14 +178,23 @@ class _DisplayGamut:
     def volume_inside(self, reference_XYZ: NDArray[np.float64], rtol: float) -> float:
         """Return the L*a*b* volume of the display's gamut inside a reference polytope."""
         if isinstance(self.gamut, tuple):
+            from calib.gamut.mesh import volume_Lab_mesh_in_polytope
+
             return volume_Lab_mesh_in_polytope(*self.gamut, reference_XYZ, outward=True)
         return volume_Lab_polytopes_intersection(self.gamut, reference_XYZ, rtol)
 
 
 def _measure_display(
-    profile_path_or_bytes: _PathOrBytes, method: str | None, points_per_edge: int, rtol: float
+    profile_path_or_bytes: _PathOrBytes,
+    method: str | None,
+    points_per_edge: int | None,
+    rtol: float,
 ) -> _DisplayGamut:
-    """Open the profile, choose the method (None: the exact one when it applies), measure."""
+    """Open the profile, choose the method (None: the exact one when it applies), measure.
+
+    The mesh method's module is imported only when it is used (a matrix profile's
+    report does without it).
+    """
     from profiles.lcms import transform_RGB_to_Lab, transform_RGB_to_XYZ
 
     with _open(profile_path_or_bytes) as profile:
@@ -206,7 +209,9 @@ def _measure_display(
             display_XYZ = transform_RGB_to_XYZ(profile, cube_corners())
             volume = volume_Lab_polytope(display_XYZ, rtol)
             return _DisplayGamut(description, method, volume, chromaticities, display_XYZ)
-        RGB, triangles = cube_surface_mesh(points_per_edge)
+        from calib.gamut.mesh import POINTS_PER_EDGE, cube_surface_mesh, volume_Lab_mesh
+
+        RGB, triangles = cube_surface_mesh(points_per_edge or POINTS_PER_EDGE)
         Lab = transform_RGB_to_Lab(profile, RGB)
         check_Lab_surface(Lab, profile.name)
         volume = volume_Lab_mesh(Lab, triangles)
@@ -278,7 +283,7 @@ def gamut_report(
     references: Sequence[str] | str = ("srgb",),
     *,
     method: str | None = None,
-    points_per_edge: int = POINTS_PER_EDGE,
+    points_per_edge: int | None = None,
     rtol: float = RTOL_REPORT,
 ) -> dict[str, Any]:
     """Measure a display profile's gamut against reference colourspaces.
@@ -295,7 +300,8 @@ def gamut_report(
         choose: matrix when LittleCMS's relative colorimetric transform uses
         the matrix/TRC tags and the channels are monotone, mesh otherwise.
     points_per_edge
-        Device-cube sampling of the mesh method.
+        Device-cube sampling of the mesh method (None:
+        :data:`calib.gamut.mesh.POINTS_PER_EDGE`).
     rtol
         Relative tolerance of the exact method's quadrature (the reference volumes are the
         stored ones, at :data:`~calib.gamut.volume.RTOL_EXACT`, unless it is tighter).

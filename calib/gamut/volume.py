@@ -48,9 +48,22 @@ _MAX_TRIANGLES_PER_LEVEL = 20_000
 _MAX_TRIANGLES = 1_000_000
 
 
+#: The 6-point Gauss-Legendre rule on [-1, 1] (``numpy.polynomial.legendre.leggauss(6)``,
+#: whose import a matrix profile's report does not need otherwise).
+GAUSS_LEGENDRE_6 = (
+    (-0.9324695142031519, -0.6612093864662645, -0.2386191860831969)
+    + (0.2386191860831969, 0.6612093864662645, 0.9324695142031519),
+    (0.17132449237917027, 0.3607615730481387, 0.46791393457269104)
+    + (0.46791393457269104, 0.3607615730481387, 0.17132449237917027),
+)
+
+
 def _triangle_rule(order: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Collapsed Gauss-Legendre rule on the unit triangle: barycentrics, weights (sum 1)."""
-    nodes, weights = np.polynomial.legendre.leggauss(order)
+    if order == 6:
+        nodes, weights = (np.array(values) for values in GAUSS_LEGENDRE_6)
+    else:
+        nodes, weights = np.polynomial.legendre.leggauss(order)
     nodes, weights = (nodes + 1.0) / 2.0, weights / 2.0
     u, v = (grid.ravel() for grid in np.meshgrid(nodes, nodes, indexing="ij"))
     w = np.outer(weights, weights).ravel() * (1.0 - u) * 2.0

@@ -410,3 +410,11 @@ def test_format_gamut_report():
     assert f"{report['references'][1]['coverage_percent']:.2f}%" in text
     assert "1.48 × sRGB" in text
     assert "Traceback" not in text
+
+
+def test_the_quadratures_gauss_legendre_rule_is_numpys():
+    from calib.gamut.volume import GAUSS_LEGENDRE_6
+
+    nodes, weights = np.polynomial.legendre.leggauss(6)
+    np.testing.assert_array_equal(GAUSS_LEGENDRE_6[0], nodes)
+    np.testing.assert_array_equal(GAUSS_LEGENDRE_6[1], weights)
