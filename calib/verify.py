@@ -196,6 +196,8 @@ class ProfileAsModel:
         """Read ``profile`` back from its bytes; None unless it is matrix/TRC."""
         from profiles.icc import read_profile
 
+        if "A2B0" in profile.tags:
+            return None  # a LUT profile, told before it is written out and read back
         written = read_profile(profile.to_bytes())
         if "A2B0" in written.tags or not written.is_matrix_trc:
             return None  # a LUT profile: its model evaluates exactly what the file stores

@@ -135,6 +135,11 @@ class _Boxes:
     n_j: NDArray[np.intp]
     #: Cumulative (triangle, column) pair counts: triangle k has pairs ends[k-1] to ends[k].
     ends: NDArray[np.intp]
+    #: Per triangle, in grid coordinates: its edges from the first vertex (K, 2) each, and
+    #: their cross product (twice the projected area, signed).
+    edge_1: NDArray[np.float64]
+    edge_2: NDArray[np.float64]
+    det: NDArray[np.float64]
 
 
 def _column_crossings(
@@ -166,7 +171,12 @@ def _column_crossings(
             f"the gamut surface's {len(faces)} triangles span {total} (L*, a*) columns, "
             f"more than the {MAX_COLUMN_CANDIDATES} a display's surface needs"
         )
-    boxes = _Boxes(grid_L, grid_a, vertices[:, 2][faces], i_low, j_low, n_j, ends)
+    edge_1 = np.column_stack([grid_L[:, 1] - grid_L[:, 0], grid_a[:, 1] - grid_a[:, 0]])
+    edge_2 = np.column_stack([grid_L[:, 2] - grid_L[:, 0], grid_a[:, 2] - grid_a[:, 0]])
+    det = edge_1[:, 0] * edge_2[:, 1] - edge_2[:, 0] * edge_1[:, 1]
+    boxes = _Boxes(
+        grid_L, grid_a, vertices[:, 2][faces], i_low, j_low, n_j, ends, edge_1, edge_2, det
+    )
     pieces = [
         _crossings_in(boxes, start, min(start + _CANDIDATES_PER_CHUNK, total))
         for start in range(0, max(total, 1), _CANDIDATES_PER_CHUNK)
@@ -184,12 +194,14 @@ def _crossings_in(
     n_j = boxes.n_j[triangle]
     i = boxes.i_low[triangle] + rank // n_j
     j = boxes.j_low[triangle] + rank % n_j
-    x, y = boxes.grid_L[triangle], boxes.grid_a[triangle]
-    px, py = i.astype(np.float64), j.astype(np.float64)
-    det = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    x0, y0 = boxes.grid_L[triangle, 0], boxes.grid_a[triangle, 0]
+    e1x, e1y = boxes.edge_1[triangle, 0], boxes.edge_1[triangle, 1]
+    e2x, e2y = boxes.edge_2[triangle, 0], boxes.edge_2[triangle, 1]
+    det = boxes.det[triangle]
+    dx, dy = i.astype(np.float64) - x0, j.astype(np.float64) - y0
     with np.errstate(divide="ignore", invalid="ignore"):
-        w1 = ((px - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (py - y[:, 0])) / det
-        w2 = ((x[:, 1] - x[:, 0]) * (py - y[:, 0]) - (px - x[:, 0]) * (y[:, 1] - y[:, 0])) / det
+        w1 = (dx * e2y - e2x * dy) / det
+        w2 = (e1x * dy - dx * e1y) / det
         w0 = 1.0 - w1 - w2
         hit = (det != 0) & (w0 >= 0) & (w1 >= 0) & (w2 >= 0)
     triangle = triangle[hit]
