@@ -425,13 +425,14 @@ def calibration_options(function: F) -> F:
             ),
             click.option(
                 "--black-hue",
-                default="0",
+                default="auto",
                 show_default=True,
                 metavar="K|auto",
                 callback=_black_hue,
                 help="Move the black's hue K of the way to the white's, 0..1, raising the black "
-                "as far as that needs (dispcal -k; 0 keeps the native black; auto picks K from "
-                "the measured black as dispcal's default does: 1 at 0.02 cd/m², 0 from 0.3).",
+                "as far as that needs (dispcal -k). auto picks K from the measured black as "
+                "dispcal's default does (1 at 0.02 cd/m² or less, 0 from 0.3); 0 keeps the "
+                "native black and all of its contrast (DisplayCAL's default, dispcal -k0).",
             ),
             click.option(
                 "--calibration-accuracy",

@@ -347,7 +347,8 @@ def test_an_interrupted_calibration_resumes_from_its_journal(tmp_path: Path) -> 
     resumed = run_calib(*shlex.split(hint.group(1)), "--json", cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     report = json.loads(resumed.stdout)
-    assert report["calibration"]["target"].endswith("tone BT.1886")
+    # the command's default black hue is dispcal's automatic one
+    assert report["calibration"]["target"].endswith("tone BT.1886, black hue auto")
     assert report["calibration"]["readings"]["characterisation"] == 16
     curves = read_cal(tmp_path / "c.cal").curves
     # the finished journal replays to the same curves with nothing measured
