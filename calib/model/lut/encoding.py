@@ -39,12 +39,14 @@ def a_curves(shaper: MatrixDisplayModel) -> tuple[TabulatedCurve, ...]:
     best: tuple[float, list[NDArray[np.float64]]] | None = None
     for entries in A_CURVE_ENTRY_CHOICES:
         x = np.linspace(0.0, 1.0, entries)
-        tables = [_rising_codes(shape(x)) / 65535.0 for shape in shapes]
-        # the table's TabulatedCurve.evaluate, at codes in [0, 1]: np.interp on its entries
-        worst = max(
-            float(np.abs(np.interp(codes, x, table) - values).max())
-            for table, values in zip(tables, exact, strict=True)
-        )
+        tables: list[NDArray[np.float64]] = []
+        worst = 0.0
+        for shape, values in zip(shapes, exact, strict=True):
+            tables.append(_rising_codes(shape(x)) / 65535.0)
+            # the table's TabulatedCurve.evaluate at codes in [0, 1]: np.interp on its entries
+            worst = max(worst, float(np.abs(np.interp(codes, x, tables[-1]) - values).max()))
+            if best is not None and worst >= best[0]:
+                break  # this entry count cannot win: the other curves need not be tried
         if best is None or worst < best[0]:
             best = (worst, tables)
     assert best is not None
