@@ -606,6 +606,7 @@ def main(argv: list[str] | None = None) -> int:
         args.commit = args.commit or raw.get("commit", "")
         args.tristim = any(r["tool"] == "tristim" for r in rows)
         args.note = raw.get("note", "")  # e.g. which rows an earlier run measured
+        args.fake_note = raw.get("fake_note", args.fake_note)
     else:
         with tempfile.TemporaryDirectory(prefix="calibration-compare-") as work:
             rows = collect(args, Path(work))
@@ -619,8 +620,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.from_json and args.from_json.resolve().is_relative_to(out):
         json_path = args.from_json.resolve()  # the figures shown are that file's
     args.json_rel = json_path.relative_to(out).as_posix()
+    if getattr(args, "dispcal_from", None) is not None:
+        args.fake_note = f"not needed: the dispcal rows are those of {args.dispcal_from.name}"
     raw = {"seconds": round(seconds, 1), "commit": args.commit, "fake_icc_error": args.fake_errors,
-           "rows": rows}  # fmt: skip
+           "rows": rows, "fake_note": args.fake_note}  # fmt: skip
     if not args.from_json:
         json_path.write_text(json.dumps(raw, indent=1))
     chart(rows, out / CHART.relative_to(ROOT))
