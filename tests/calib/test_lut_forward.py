@@ -187,3 +187,30 @@ def test_the_surface_tables_crossing_toward_a_grey_is_the_bisections() -> None:
         point[:, 0] += (1.0 - exact) * anchor_L
         found = exact > 0
         assert np.all(inside(Oklab_to_PCS(point[found])))
+
+
+def test_out_of_gamut_colours_of_an_mft2_settle_on_the_nearest_face_point() -> None:
+    """Outside colours land on the cube's faces, as near (ΔE*ab) as a dense search or nearer."""
+    from calib.gamut.mesh import cube_surface_mesh
+
+    colour = ProfileColour(ICCProfile(tags={"A2B0": _lut16()}))
+    white = np.asarray(D50_XYZ)
+    RGB = np.random.default_rng(10).random((300, 3))
+    Lab = XYZ_to_Lab_fast(colour.RGB_to_PCS(RGB), white)
+    Lab[:, 1:] *= 1.6
+    Lab[:, 0] = np.clip(Lab[:, 0], 20.0, 90.0)
+    fy = (Lab[:, 0] + 16.0) / 116.0
+    f = np.stack([fy + Lab[:, 1] / 500.0, fy, fy - Lab[:, 2] / 200.0], axis=1)
+    XYZ = np.where(f > 6 / 29, f**3, 3 * (6 / 29) ** 2 * (f - 4 / 29)) * white
+    found, outside = colour.PCS_to_RGB(XYZ, tries=1)
+    assert outside.sum() > 150
+    far = outside
+    assert np.all(np.any((found[far] <= 1e-9) | (found[far] >= 1 - 1e-9), axis=1))
+    target = XYZ_to_Lab_fast(XYZ[far], white)
+    residual = np.linalg.norm(
+        XYZ_to_Lab_fast(colour.RGB_to_PCS(found[far]), white) - target, axis=1
+    )
+    surface = XYZ_to_Lab_fast(colour.RGB_to_PCS(cube_surface_mesh(65)[0]), white)
+    dense = np.array([np.linalg.norm(surface - t, axis=1).min() for t in target])
+    assert np.all(residual <= dense + 1e-3)
+    assert np.mean(residual < dense - 1e-3) > 0.5
