@@ -205,7 +205,7 @@ def _device_decorators() -> list[Decorator]:
             default="default",
             show_default=True,
             callback=_sim_noise,
-            help="Simulated meter's noise (with --meter sim): default (0.2 %% Gaussian per "
+            help="Simulated meter's noise (with --meter sim): default (0.2 % Gaussian per "
             "component + 0.003 cd/m² floor), argyll-fake (dispcal -dfake's uniform ±0.02 X, "
             "±0.01 Y, ±0.04 Z cd/m² at 120.4 cd/m², scaled to the display's white), none, or "
             "a Gaussian FRACTION with an optional FLOOR in cd/m².",
