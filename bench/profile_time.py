@@ -17,6 +17,7 @@ runs with one BLAS thread, as ``calib.cli.main`` sets it, and as colprof runs on
 core. Then, once, where ``calib profile auto`` spends its time: the interpreter with the
 imports alone, and the fits per model (in process).
 
+Both trees are byte-compiled first (``compileall``), as an installed tree is.
 The calib commands run the code next to this script (``PYTHONPATH``); with ``--baseline``
 (a folder holding an older ``calib``, ``drivers`` and ``profiles``, e.g. ``git archive``
 of a commit) its two commands run too, in the same rounds, labelled "(baseline)". On a
@@ -55,6 +56,23 @@ def environment(root: Path = ROOT) -> dict[str, str]:
     for variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         env.setdefault(variable, "1")
     return env
+
+
+def compiled(root: Path) -> None:
+    """Byte-compile a tree's packages, as an installed tree is, before anything is timed.
+
+    A ``git archive`` snapshot has no ``__pycache__``, and with ``PYTHONDONTWRITEBYTECODE``
+    set (as in some sessions' environments) none is ever written, so every command would
+    compile each module it imports again: about 0.1 s a command.
+    """
+    folders = [str(root / name) for name in ("calib", "profiles", "drivers")]
+    subprocess.run(
+        [sys.executable, "-m", "compileall", "-q", *folders],
+        check=True,
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        timeout=600,
+    )
 
 
 def run(command: list[str], cwd: Path, root: Path = ROOT) -> str:
@@ -208,6 +226,8 @@ def main() -> None:
     args = parser.parse_args()
     if shutil.which("colprof") is None:
         raise SystemExit("colprof (ArgyllCMS) is not installed")
+    for root in [ROOT] + ([] if args.baseline is None else [args.baseline]):
+        compiled(root)
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         files = args.ti3 or [measured_ti3(folder, display) for display in ("ips", "woled")]
