@@ -190,12 +190,16 @@ def run_calibration_phase(
     before_v = np.append(CHARACTERISATION_RGB[-5:, 0], 1.0)
     before_XYZ = np.vstack([XYZ[-5:], XYZ[0]])
     after_v, after_XYZ = refinement.final_greys()
+    # a black moved off the display's own was read through the curves: that is the black now
+    after_black = after_XYZ[after_v == 0.0][-1] if np.any(after_v == 0.0) else black
     result = CalibrationResult(
         resolved=resolved,
         curves=refinement.curves,
         refinement=refinement,
         before=grey_figures(before_v, before_XYZ, black, resolved, refinement.target_at(before_v)),
-        after=grey_figures(after_v, after_XYZ, black, resolved, refinement.target_at(after_v)),
+        after=grey_figures(
+            after_v, after_XYZ, after_black, resolved, refinement.target_at(after_v)
+        ),
         readings={"characterisation": len(ids), "refinement": refinement.readings},
         levels_kept=levels_kept(refinement.curves),
         applied=describe(runner.generator),

@@ -86,6 +86,11 @@ def test_auto_moves_the_ips_black_part_of_the_way_in_two_passes(tmp_path: Path) 
     passes = refinement.refinement.passes
     assert len(passes[0].v) == 17 and all(p.v[0] == 0.0 for p in passes)
     assert [len(p.v) for p in passes[1:]] in ([], [14])
+    # the report's "after" black and contrast are the moved black's, read through the curves
+    last_black = passes[-1].XYZ_cd_m2[passes[-1].v == 0.0][0]
+    assert refinement.after["black_cd_m2"] == pytest.approx(last_black[1], abs=1e-4)
+    assert refinement.after["black_cd_m2"] > native_Y * 1.02
+    assert refinement.before["black_cd_m2"] == pytest.approx(native_Y, rel=0.01)
 
 
 class _Additive:
