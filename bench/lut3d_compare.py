@@ -6,6 +6,9 @@ Run by hand (not part of the test suite)::
         [--size 65] [--repeat N] [--json RAW.json] [--chart docs/lut3d_benchmark.png]
         [--markdown OUT.md]
 
+``--presets`` also takes the displays of ``bench/unseen_displays.py`` (not built in, not
+tuned on: ``srgb-xtalk``, ``unequal-gamma``, ``wide-bt1886`` ...).
+
 For each simulated display: ``targen -d3 -f N`` makes a chart, the simulated colorimeter
 measures it (with its noise) into one ``.ti3``; from that file tristim builds a profile
 (``calib profile``) and the LUT (``calib lut3d --source rec709 --tone bt1886``), and
@@ -63,6 +66,22 @@ IN_GAMUT_MARGIN = 1.02
 TIMEOUT_S = 900.0
 
 
+def _unseen(name: str) -> Any:
+    """Return bench/unseen_displays.py as a module when ``name`` is one of its displays
+    (not built in: the models were not tuned on them), else None."""
+    if name in PRESETS:
+        return None
+    sys.path.insert(0, str(ROOT / "bench"))
+    import unseen_displays
+
+    if name not in unseen_displays.DISPLAYS:
+        raise SystemExit(
+            f"lut3d_compare: unknown display {name!r} (built in: {', '.join(PRESETS)}; "
+            f"unseen: {', '.join(unseen_displays.DISPLAYS)})"
+        )
+    return unseen_displays
+
+
 def timed(cmd: list[str], cwd: Path) -> tuple[float, str]:
     """Run ``cmd`` (stdin closed); return its seconds and stdout, raise on failure."""
     env = dict(os.environ)
@@ -82,7 +101,11 @@ def measure(work: Path, preset: str, patches: int, seed: int) -> Path:
     """Make the chart, measure it on the simulated display (noisy), write ``preset.ti3``."""
     timed(["targen", "-v0", "-d3", f"-f{patches}", preset], work)
     RGB = read_ti1(work / f"{preset}.ti1").RGB
-    display, meter, generator = make_simulation(preset, seed=seed)
+    unseen = _unseen(preset)
+    if unseen is None:
+        display, meter, generator = make_simulation(preset, seed=seed)
+    else:
+        display, meter, generator = unseen.simulate(preset, unseen.DISPLAYS[preset], seed)
     readings = Runner(generator, meter, display.clock).run(
         RGB, [str(i + 1) for i in range(len(RGB))]
     )
@@ -132,7 +155,13 @@ class Truth:
     def __init__(self, preset: str) -> None:
         import colour
 
-        self.display = SimulatedDisplay(preset, bit_depth=16)
+        unseen = _unseen(preset)
+        if unseen is None:
+            self.display = SimulatedDisplay(preset, bit_depth=16)
+        else:
+            self.display = SimulatedDisplay(unseen.DISPLAYS[preset], bit_depth=16)
+            if preset in unseen.LINEAR_TOE_CURVES:
+                unseen.with_linear_toe(self.display, unseen.LINEAR_TOE_CURVES[preset])
         white = self.display.XYZ_cd_m2(np.ones(3))
         self.white_Y = float(white[1])
         self.to_PCS = adaptation_to_PCS(white / white[1])

@@ -6,7 +6,9 @@ black..white range:
 
 * ``clip``: a colour the display cannot show goes to the display's gamut boundary on the
   line to the neutral axis at its own lightness, or on the line to the neutral colours
-  :data:`ANCHOR_SHARES` of the way toward the display's mid grey, whichever boundary
+  :data:`ANCHOR_SHARES` of the way toward the display's mid grey (negative shares: as far
+  away from it, within black..white, for colours too light or too dark for the display at
+  their hue, such as a WOLED's saturated blue), whichever boundary
   point is nearest to it in ΔE2000; where the display's own per-channel clip (its
   inverse's clip of linear RGB to the cube) is nearer still (in ΔE2000, and in Oklab with
   hue differences weighted by :data:`HUE_WEIGHT`), that is taken. Colours inside are
@@ -69,8 +71,8 @@ _CHUNK = 8192
 _NEUTRAL_C = 1e-7
 
 #: Where ``clip`` also looks, on each colour's hue: toward the neutral colours this share of
-#: the way from the colour's lightness to the display's mid grey.
-ANCHOR_SHARES = (0.25, 0.5, 1.0)
+#: the way from the colour's lightness to the display's mid grey (negative: away from it).
+ANCHOR_SHARES = (-1.0, -0.5, -0.25, 0.25, 0.5, 1.0)
 
 #: Weight of the hue difference against lightness and chroma when ``clip`` picks the nearer
 #: of its two candidates (Oklab distance).
@@ -228,6 +230,7 @@ def _clip(
     display_inside: Inside,
     nearest: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None,
     mid_L: float,
+    neutral_L: tuple[float, float] = (0.0, 1.0),
 ) -> NDArray[np.float64]:
     """Return the PCS XYZ of outside colours (Oklab, lightness clamped) clipped."""
     from calib.colorimetry import D50_XYZ, XYZ_to_Lab_fast, delta_E2000
@@ -242,7 +245,7 @@ def _clip(
     # the same hue toward greys darker or lighter on the way to the display's mid grey:
     # lightness traded for chroma where the constant-lightness line finds little
     for share in ANCHOR_SHARES:
-        anchor_L = Lab[move, 0] + share * (mid_L - Lab[move, 0])
+        anchor_L = np.clip(Lab[move, 0] + share * (mid_L - Lab[move, 0]), *neutral_L)
         t = _largest_inside(Lab[move], display_inside, zeros, ones, anchor_L)
         candidate = Lab.copy()
         candidate[move] = t[:, None] * Lab[move]
@@ -284,7 +287,7 @@ def map_gamut(
     mapped = XYZ.copy()  # what is not moved stays exactly as it was
     if method == "clip":
         mid_L = 0.5 * (neutral_L[0] + neutral_L[1])
-        mapped[outside] = _clip(Lab[outside], display_inside, nearest, mid_L)
+        mapped[outside] = _clip(Lab[outside], display_inside, nearest, mid_L, neutral_L)
     elif method == "compress":
         if source_inside is None:
             raise ValueError("compress needs the source gamut")
