@@ -12,6 +12,7 @@ import subprocess
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -161,3 +162,29 @@ def require_tool(name: str) -> str:
     if path is None:
         pytest.fail(f"{name} is not installed (apt-get install argyll liblcms2-utils)")
     return path
+
+
+def simulated_round_trip_readings(preset: str) -> tuple[Any, Any]:
+    """Readings of a simulated display as bench/lookup_round_trip.py takes them: white and
+    black twice, the primaries, 9 greys and 256 space-filling patches (RGB, XYZ cd/m²)."""
+    import numpy as np
+
+    from calib.patches import make_patch_set
+    from calib.sequence import Runner
+    from drivers.sim import make_simulation
+
+    RGB = np.vstack(
+        [
+            np.ones((2, 3)),
+            np.zeros((2, 3)),
+            make_patch_set("primaries", 6),
+            make_patch_set("grey", 9),
+            make_patch_set("space-filling", 256, seed=0),
+        ]
+    )
+    display, meter, generator = make_simulation(preset, seed=0)
+    runner = Runner(generator, meter, display.clock, settle_time_s=display.settle_time_s())
+    XYZ = np.array(
+        [p.reading.XYZ_cd_m2 for p in runner.run(RGB, [str(i) for i in range(len(RGB))])]
+    )
+    return RGB, XYZ

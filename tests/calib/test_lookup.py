@@ -18,7 +18,12 @@ import numpy as np
 import pytest
 
 from calib.colorimetry import D50_XYZ, XYZ_to_Lab_relative, delta_E2000
-from tests.helpers import ROOT, require_tool, run_calib_in_process
+from tests.helpers import (
+    ROOT,
+    require_tool,
+    run_calib_in_process,
+    simulated_round_trip_readings,
+)
 
 #: One 16-bit code on [0, 1].
 CODE_16 = 1.0 / 65535
@@ -36,25 +41,9 @@ def _matrix_profile(root: Path) -> Path:
 
 def _lut_profiles(root: Path) -> dict[int, Path]:
     from calib.model.lut import fit_lut
-    from calib.patches import make_patch_set
-    from calib.sequence import Runner
-    from drivers.sim import make_simulation
     from profiles.icc import write_profile
 
-    RGB = np.vstack(
-        [
-            np.ones((2, 3)),
-            np.zeros((2, 3)),
-            make_patch_set("primaries", 6),
-            make_patch_set("grey", 9),
-            make_patch_set("space-filling", 256, seed=0),
-        ]
-    )
-    display, meter, generator = make_simulation("woled", seed=0)
-    runner = Runner(generator, meter, display.clock, settle_time_s=display.settle_time_s())
-    XYZ = np.array(
-        [p.reading.XYZ_cd_m2 for p in runner.run(RGB, [str(i) for i in range(len(RGB))])]
-    )
+    RGB, XYZ = simulated_round_trip_readings("woled")
     model = fit_lut(RGB, XYZ)
     return {
         version: write_profile(

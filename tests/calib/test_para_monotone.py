@@ -17,6 +17,7 @@ import pytest
 from calib.model.curves import LinearToeCurve
 from profiles.icc import ParametricCurve
 from profiles.icc.types import read_para, write_para
+from tests.helpers import simulated_round_trip_readings
 
 #: Every 16-bit code on [0, 1].
 CODES = np.arange(65536) / 65535.0
@@ -64,25 +65,7 @@ def test_stored_linear_toe_curves_rise_and_stay_within_a_code_of_the_curve(seed)
 @pytest.fixture(scope="module")
 def crosstalk_readings() -> tuple[np.ndarray, np.ndarray]:
     """Readings of the simulated ``crosstalk`` display, as bench/lookup_round_trip.py takes them."""
-    from calib.patches import make_patch_set
-    from calib.sequence import Runner
-    from drivers.sim import make_simulation
-
-    RGB = np.vstack(
-        [
-            np.ones((2, 3)),
-            np.zeros((2, 3)),
-            make_patch_set("primaries", 6),
-            make_patch_set("grey", 9),
-            make_patch_set("space-filling", 256, seed=0),
-        ]
-    )
-    display, meter, generator = make_simulation("crosstalk", seed=0)
-    runner = Runner(generator, meter, display.clock, settle_time_s=display.settle_time_s())
-    XYZ = np.array(
-        [p.reading.XYZ_cd_m2 for p in runner.run(RGB, [str(i) for i in range(len(RGB))])]
-    )
-    return RGB, XYZ
+    return simulated_round_trip_readings("crosstalk")
 
 
 @pytest.mark.parametrize("method", ["matrix-para", "matrix-para-shared"])
