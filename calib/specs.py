@@ -207,6 +207,8 @@ class CalibrationSpec:
     ``--black-output``) and when its refinement stops (``--calibration-accuracy``,
     ``--calibration-budget``). ``calibration`` False (``--no-calibration``) profiles
     the display as it is; the library's default, while the command's is to calibrate.
+    ``black_hue`` is ``--black-hue``'s share, −1 for ``auto`` (dispcal's automatic ``-k``,
+    :data:`calib.calibration.targets.AUTO_BLACK_HUE`), the command's default too.
     """
 
     calibration: bool = False
@@ -214,7 +216,7 @@ class CalibrationSpec:
     luminance: str = "native"
     tone: str = "gamma-advertised:2.2"
     black_output: float = 1.0
-    black_hue: float = 0.0
+    black_hue: float = -1.0  # AUTO_BLACK_HUE
     calibration_accuracy: float = 0.5
     calibration_budget: int = 31
 

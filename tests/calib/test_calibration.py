@@ -276,11 +276,12 @@ def test_the_profile_carries_the_curves_and_the_cal_file_holds_them(tmp_path: Pa
     assert out["readings"] == report.calibration.readings
 
 
-def test_the_plan_takes_the_last_pass_greys_as_its_own(tmp_path: Path) -> None:
+@pytest.mark.parametrize("black_hue", [0.0, -1.0], ids=["native-black", "black-hue-auto"])
+def test_the_plan_takes_the_last_pass_greys_as_its_own(tmp_path: Path, black_hue: float) -> None:
     from calib.calibration.reuse import CALIBRATION_GREY_LEVELS
     from calib.journal import read_resume_state
 
-    _, report = _calibrated(tmp_path, "ips", tone="gamma:2.2")
+    _, report = _calibrated(tmp_path, "ips", tone="gamma:2.2", black_hue=black_hue)
     done = read_resume_state(tmp_path / "ips.journal.ti3").done
     last = report.calibration.refinement.passes[-1].index
     plan = {k: p for k, p in done.items() if not k.startswith("cal-")}
@@ -295,7 +296,12 @@ def test_the_plan_takes_the_last_pass_greys_as_its_own(tmp_path: Path) -> None:
     white = [p for p in plan.values() if np.all(p.RGB == 1.0)]
     black = [p for p in plan.values() if np.all(p.RGB == 0.0)]
     assert len(white) == 2 and len(black) == 2  # one of each reused, one measured (drift)
-    assert black[0].reading.XYZ_cd_m2 == pytest.approx(done["cal-c02"].reading.XYZ_cd_m2)
+    # the characterisation's black where the curves send 0; a moved black (--black-hue,
+    # auto by default) is the last pass's reading of it through the curves
+    moved = not np.all(report.calibration.curves[0] == 0.0)
+    assert moved == (black_hue != 0.0)  # ips's 0.2 cd/m² black: auto moves it (K 0.2)
+    black_id = f"cal-p{last}-000a" if moved else "cal-c02"
+    assert black[0].reading.XYZ_cd_m2 == pytest.approx(done[black_id].reading.XYZ_cd_m2)
     counts = report.patches
     assert counts.measured == counts.fit + counts.verify - len(greys) - 2
 
