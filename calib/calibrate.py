@@ -35,9 +35,10 @@ from calib.journal import (
     setup_json,
 )
 from calib.patches import Plan, PlanSpec, grown_plan, make_plan, plan_readings
-from calib.records import CalibrationReport, FitResult, Measurements, PatchCounts, Timing
+from calib.profiling import profile_file, written_profile
+from calib.records import CalibrationReport, Measurements, PatchCounts, Timing
 from calib.sequence import MeasuredPatch, Runner
-from calib.specs import DEFAULT_SETTLE_S, FitSpec, RunSpecs, readable
+from calib.specs import DEFAULT_SETTLE_S, FitSpec, RunSpecs
 
 if TYPE_CHECKING:
     from calib.adaptive import AdaptiveSpec
@@ -398,7 +399,7 @@ def _profiled(taken: Measurements, fit: FitSpec, output: Path) -> CalibrationRep
         description=fit.description or f"tristim {{model}} ({taken.instrument})",
         icc_version=fit.icc_version,
     )
-    return _written(
+    return written_profile(
         result,
         fit,
         output,
@@ -435,56 +436,3 @@ def _white_black(RGB: NDArray[np.float64], XYZ: NDArray[np.float64]) -> tuple[An
 def _cal_rows(curves: NDArray[np.float64]) -> NDArray[np.float64]:
     """The curves as a ``CAL`` table's rows: the input, then R, G, B."""
     return np.column_stack([np.linspace(0.0, 1.0, len(curves)), curves])
-
-
-def profile_file(measurements: Path, output: Path, fit: FitSpec) -> CalibrationReport:
-    """Profile a measurement file (``.ti3``, ours or ArgyllCMS's): ``calib profile``.
-
-    The readings are relative to the brightest white patch, as ArgyllCMS normalises, so
-    that ``profcheck`` and our figures agree; the held-out figures are k-fold
-    cross-validated.
-    """
-    from calib.fit import calibration_vcgt, file_scale_readings, fit_readings
-    from profiles.argyll import read_ti3
-
-    ti3 = read_ti3(measurements)
-    XYZ, white = file_scale_readings(ti3)
-    try:
-        result = fit_readings(
-            ti3.RGB,
-            XYZ,
-            vcgt=calibration_vcgt(ti3.calibration),
-            model=fit.model,
-            seed=fit.seed,
-            white_XYZ_cd_m2=white,
-            description=fit.description or readable(output.stem),
-            icc_version=fit.icc_version,
-        )
-    except CalibError as exc:
-        raise CalibError(f"{measurements}: {exc}") from None
-    warnings: tuple[str, ...] = ()
-    if "LUMINANCE_XYZ_CDM2" not in ti3.keywords:
-        warnings = (
-            f"{measurements}: no LUMINANCE_XYZ_CDM2, so luminances are relative (white = 100)",
-        )
-    counts = PatchCounts(fit=len(ti3.RGB), verify=0)
-    return _written(
-        result, fit, output, measurements=measurements, patches=counts, warnings=warnings
-    )
-
-
-def _written(result: FitResult, fit: FitSpec, output: Path, **report: Any) -> CalibrationReport:
-    """Write the fitted profile to ``output``; return the report with its gamut."""
-    from calib.gamut import gamut_report
-    from profiles.icc import write_profile
-
-    if result.profile is None:
-        raise ValueError("the fit was not asked for a profile (no description)")
-    calibration = report.get("calibration")
-    if calibration is not None:
-        from calib.calibration.outputs import with_calibration
-
-        report["cal_file"] = with_calibration(result.profile, calibration, output)
-    write_profile(result.profile, output)
-    gamut = gamut_report(output, references=fit.references)
-    return CalibrationReport(fit=result.report, profile=output, gamut=gamut, **report)

@@ -5,7 +5,9 @@
 :data:`drivers.sim.presets.DISPLAY_PRESETS`, ``--model`` from
 :data:`calib.model.DISPLAY_MODEL_METHODS` and ``--vs`` from
 :data:`calib.gamut.references.REFERENCE_COLOURSPACES`. None of these imports numpy, so a
-command's ``--help`` stays quick.
+command's ``--help`` stays quick; the pattern generators' and the presets' names are looked
+up only by the commands that take ``--pattern`` and ``--display`` (``calib profile`` imports
+neither :mod:`calib.devices` nor the simulator).
 """
 
 from __future__ import annotations
@@ -20,19 +22,14 @@ from typing import Any, TypeVar
 
 import click
 
-from calib.devices import PATTERN_NAMES
 from calib.gamut.references import REFERENCE_COLOURSPACES, parse_references
 from calib.model import MODEL_CHOICES
 from drivers.registry import COLORIMETERS
-from drivers.sim.presets import DISPLAY_PRESETS
-from drivers.sim.unplug import STOP_KINDS
 
 __all__ = [
     "METER_NAMES",
     "MODEL_NAMES",
-    "PATTERN_NAMES",
     "REFERENCE_NAMES",
-    "SIM_PRESETS",
     "click_progress",
     "device_options",
     "given_options",
@@ -53,9 +50,35 @@ Decorator = Callable[[Command], Command]
 
 #: ``sim`` (the built-in simulator) and the serial colorimeter drivers.
 METER_NAMES = ("sim", *COLORIMETERS)
-SIM_PRESETS = tuple(DISPLAY_PRESETS)
 MODEL_NAMES = MODEL_CHOICES
 REFERENCE_NAMES = tuple(REFERENCE_COLOURSPACES)
+
+
+def _pattern_names() -> tuple[str, ...]:
+    from calib.devices import PATTERN_NAMES
+
+    return PATTERN_NAMES
+
+
+def _sim_presets() -> tuple[str, ...]:
+    from drivers.sim.presets import DISPLAY_PRESETS
+
+    return tuple(DISPLAY_PRESETS)
+
+
+def _stop_kinds() -> tuple[str, ...]:
+    from drivers.sim.unplug import STOP_KINDS
+
+    return tuple(STOP_KINDS)
+
+
+def __getattr__(name: str) -> tuple[str, ...]:
+    """``PATTERN_NAMES`` and ``SIM_PRESETS`` (not in ``__all__``), imported on first use."""
+    if name == "PATTERN_NAMES":
+        return _pattern_names()
+    if name == "SIM_PRESETS":
+        return _sim_presets()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _apply(function: F, decorators: list[Decorator]) -> F:
@@ -126,7 +149,7 @@ def _device_decorators() -> list[Decorator]:
         click.option("--port", default=None, help="Serial port (or pyserial URL) of the meter."),
         click.option(
             "--pattern",
-            type=click.Choice(PATTERN_NAMES),
+            type=click.Choice(_pattern_names()),
             default="auto",
             show_default=True,
             help="Pattern generator: sim (with --meter sim); with a real meter window (a "
@@ -193,7 +216,7 @@ def _device_decorators() -> list[Decorator]:
         click.option(
             "--display",
             "preset",
-            type=click.Choice(SIM_PRESETS),
+            type=click.Choice(_sim_presets()),
             default="ips",
             show_default=True,
             help="Simulated display preset (with --meter sim).",
@@ -267,7 +290,7 @@ def _run_decorators() -> list[Decorator]:
         click.option("--sim-stop-after", type=int, default=None, hidden=True),
         click.option(
             "--sim-stop-kind",
-            type=click.Choice(STOP_KINDS),
+            type=click.Choice(_stop_kinds()),
             default="unplug",
             hidden=True,
         ),

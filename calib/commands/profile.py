@@ -46,7 +46,7 @@ def command(
     Prints the fitted model, its held-out ΔE2000 (k-fold cross-validation)
     and the gamut report.
     """
-    from calib.calibrate import profile_file
+    from calib.profiling import profile_file
     from calib.report import format_calibration_report
     from calib.specs import FitSpec
 
