@@ -115,9 +115,16 @@ def _open_simulation(spec: DeviceSpec, pattern: str) -> Devices:
         )
     from drivers.sim import make_simulation
 
-    display, meter, generator = make_simulation(
-        spec.preset, seed=spec.seed, bit_depth=spec.bit_depth, meter_noise=spec.sim_noise
-    )
+    try:
+        display, meter, generator = make_simulation(
+            spec.preset,
+            seed=spec.seed,
+            bit_depth=spec.bit_depth,
+            meter_noise=spec.sim_noise,
+            white_cd_m2=spec.sim_luminance_cd_m2,
+        )
+    except ValueError as exc:  # a journal's setup that no command line could give
+        raise CalibError(f"the simulated display: {exc}") from None
     return Devices(generator, meter, display.clock)
 
 

@@ -63,7 +63,9 @@ class DeviceSpec:
     response when the devices open (not on a resume, which keeps the journal's timing).
     ``stop_after``/``stop_kind`` make the simulated meter stop answering after that many
     readings (the hidden ``--sim-stop-after`` option the resume tests use). ``sim_noise``
-    is the simulated meter's noise (``--sim-noise``, :func:`drivers.sim.presets.parse_meter_noise`).
+    is the simulated meter's noise (``--sim-noise``, :func:`drivers.sim.presets.parse_meter_noise`);
+    ``sim_luminance_cd_m2`` the simulated display's full-field white (``--sim-luminance``,
+    :func:`drivers.sim.display.with_white_luminance`; ``None`` keeps the preset's).
     """
 
     meter: str = "sim"
@@ -84,6 +86,7 @@ class DeviceSpec:
     stop_after: int | None = None
     stop_kind: str = "unplug"
     sim_noise: str = "default"
+    sim_luminance_cd_m2: float | None = None
 
     @property
     def measure_settle(self) -> bool:
@@ -107,6 +110,8 @@ SETUP_FIELDS = (
     "windowed",
     "window_screen",
     "window_geometry",
+    "sim_noise",
+    "sim_luminance_cd_m2",
 )
 
 
@@ -336,6 +341,7 @@ FLAGS = {
     "references": "--vs",
     "settle_time_s": "--settle",
     "time_budget_s": "--time-budget",
+    "sim_luminance_cd_m2": "--sim-luminance",
 }
 
 

@@ -234,6 +234,15 @@ def _device_decorators() -> list[Decorator]:
             "a Gaussian FRACTION with an optional FLOOR in cd/m².",
         ),
         click.option(
+            "--sim-luminance",
+            "sim_luminance_cd_m2",
+            metavar="CD_M2",
+            type=click.FloatRange(min=0.0, min_open=True),
+            default=None,
+            help="Simulated display's full-field white, cd/m² (with --meter sim): its light "
+            "output scaled, black included, as a backlight setting [the preset's].",
+        ),
+        click.option(
             "--bit-depth",
             type=click.Choice(["8", "10"]),
             default="8",

@@ -46,6 +46,21 @@ def command() -> None:
 @click.option("--display", default="ips", show_default=True, help="Simulated display preset.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the meter noise.")
 @click.option(
+    "--noise",
+    metavar="MODEL|FRACTION[,FLOOR]",
+    default="default",
+    show_default=True,
+    help="The meter's noise, as calib calibrate --sim-noise gives it.",
+)
+@click.option(
+    "--luminance",
+    "white_cd_m2",
+    metavar="CD_M2",
+    type=click.FloatRange(min=0.0, min_open=True),
+    default=None,
+    help="The display's full-field white, cd/m², as calibrate's --sim-luminance [the preset's].",
+)
+@click.option(
     "--speed",
     type=click.FloatRange(min=0.0, min_open=True),
     default=1.0,
@@ -125,6 +140,8 @@ def serve(
     meter: str,
     display: str,
     seed: int,
+    noise: str,
+    white_cd_m2: float | None,
     speed: float,
     patch: tuple[float, ...],
     window_percent: float,
@@ -161,6 +178,8 @@ def serve(
                 meter,
                 display=display,
                 seed=seed,
+                noise=noise,
+                white_cd_m2=white_cd_m2,
                 speed=speed,
                 faults=parsed,
                 patch=patch,

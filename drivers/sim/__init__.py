@@ -71,6 +71,7 @@ def make_simulation(
     video_lut_bits: int = 16,
     clock: Clock | None = None,
     meter_noise: str | MeterNoise | None = None,
+    white_cd_m2: float | None = None,
     colorimeter_kwargs: Mapping[str, Any] | None = None,
     **display_kwargs: Any,
 ) -> tuple[SimulatedDisplay, SimulatedColorimeter, SimulatedPatternGenerator]:
@@ -93,6 +94,9 @@ def make_simulation(
         (:func:`~drivers.sim.presets.parse_meter_noise`: ``default``, ``argyll-fake``,
         ``none``, ``FRACTION[,FLOOR_CD_M2]``), scaled to this display's white where it is
         relative to it; ``None`` leaves the colorimeter's defaults.
+    white_cd_m2
+        Full-field white luminance of the display, cd/m²: the preset's light output scaled
+        to it (:func:`~drivers.sim.display.with_white_luminance`); ``None`` keeps the preset's.
     colorimeter_kwargs
         Further keyword arguments of :class:`SimulatedColorimeter` (noise, integration);
         they win over ``meter_noise``.
@@ -118,9 +122,11 @@ def make_simulation(
     """
     from drivers.clock import SimulatedClock
     from drivers.sim.colorimeter import SimulatedColorimeter
-    from drivers.sim.display import SimulatedDisplay
+    from drivers.sim.display import SimulatedDisplay, with_white_luminance
     from drivers.sim.generator import SimulatedPatternGenerator
 
+    if white_cd_m2 is not None:
+        preset = with_white_luminance(preset, white_cd_m2)
     shared_clock: Clock = clock if clock is not None else SimulatedClock()
     display = SimulatedDisplay(
         preset,

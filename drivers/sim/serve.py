@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     from drivers.sim.colorimeter import SimulatedColorimeter
     from drivers.sim.display import SimulatedDisplay
     from drivers.sim.generator import SimulatedPatternGenerator
+    from drivers.sim.presets import DisplayPreset, MeterNoise
 
 __all__ = [
     "GENERATOR_ENDPOINTS",
@@ -109,7 +110,7 @@ class ScaledClock:
             time.sleep(seconds / self.speed)
 
 
-def shared_display(preset: str = "ips", **options: Any) -> Any:
+def shared_display(preset: str | DisplayPreset = "ips", **options: Any) -> Any:
     """Return a :class:`drivers.sim.SimulatedDisplay` that several threads may use at once.
 
     A generator thread shows patches while the meter thread reads; a lock keeps the
@@ -197,6 +198,8 @@ def start_simulation(
     resolution: tuple[int, int] = (1920, 1080),
     discovery: str | tuple[str, int] | None = None,
     clock: Clock | None = None,
+    noise: str = "default",
+    white_cd_m2: float | None = None,
 ) -> ServedSimulation:
     """Build a simulated display and meter and serve the meter on a new pty.
 
@@ -240,19 +243,32 @@ def start_simulation(
     clock
         The display's clock; default a :class:`SimulatedClock` without a network
         generator, a :class:`ScaledClock` of ``speed`` with one.
+    noise
+        The meter's noise (:func:`drivers.sim.presets.parse_meter_noise`).
+    white_cd_m2
+        The display's full-field white, cd/m² (:func:`drivers.sim.display.with_white_luminance`;
+        ``None``: the preset's).
 
     Raises
     ------
     ValueError
-        For an unknown meter, display preset or generator, a bad fault or address.
+        For an unknown meter, display preset or generator, a bad fault, address, noise or
+        luminance.
     """
+    from drivers.sim.display import with_white_luminance
+    from drivers.sim.presets import parse_meter_noise
+
     _check_options(display, generator, connect, listen)
+    meter_noise = parse_meter_noise(noise)
+    preset = display if white_cd_m2 is None else with_white_luminance(display, white_cd_m2)
     if clock is None:
         clock = SimulatedClock() if generator is None else ScaledClock(speed)
     sim_display = shared_display(
-        display, clock=clock, pipeline_delay_s=pipeline_delay_s, response_time_s=response_time_s
+        preset, clock=clock, pipeline_delay_s=pipeline_delay_s, response_time_s=response_time_s
     )
-    colorimeter, in_process = _meter_and_generator(sim_display, seed, patch, window_percent)
+    colorimeter, in_process = _meter_and_generator(
+        sim_display, seed, patch, window_percent, meter_noise
+    )
     endpoint = _start_endpoint(
         generator, sim_display, connect, listen, drop_after, resolution, discovery
     )
@@ -283,13 +299,20 @@ def _check_options(
 
 
 def _meter_and_generator(
-    display: SimulatedDisplay, seed: int, patch: Sequence[float], window_percent: float
+    display: SimulatedDisplay,
+    seed: int,
+    patch: Sequence[float],
+    window_percent: float,
+    noise: MeterNoise,
 ) -> tuple[SimulatedColorimeter, SimulatedPatternGenerator]:
     """Return the meter reading ``display`` and the in-process generator, ``patch`` settled."""
     from drivers.sim.colorimeter import SimulatedColorimeter
     from drivers.sim.generator import SimulatedPatternGenerator
 
-    colorimeter = SimulatedColorimeter(display, seed=seed, clock=display.clock)
+    white_Y_cd_m2 = float(display.XYZ_cd_m2((1.0, 1.0, 1.0), through_video_lut=False)[1])
+    colorimeter = SimulatedColorimeter(
+        display, seed=seed, clock=display.clock, **noise.colorimeter_kwargs(white_Y_cd_m2)
+    )
     in_process = SimulatedPatternGenerator(display)
     in_process.show(tuple(float(v) for v in patch), window_percent=window_percent)
     display.clock.sleep(display.settle_time_s())  # the panel settles

@@ -118,3 +118,21 @@ def test_help_lists_the_fault_options() -> None:
     assert result.returncode == 0
     for word in ("--meter", "--display", "--seed", "--speed", "--fault", "disconnect"):
         assert word in result.stdout
+
+
+def test_serve_with_a_luminance_and_no_noise_reads_that_white() -> None:
+    given = ("--meter", "cr", "--speed", "50", "--luminance", "100", "--noise", "none")
+    with served(*given) as (process, path):
+        with open_colorimeter("cr", path, timeout_s=2.0) as colorimeter:
+            readings = [colorimeter.measure().XYZ_cd_m2[1] for _ in range(2)]
+        process.send_signal(signal.SIGINT)
+        assert process.wait(EXIT_S) == 0
+    # ips at 100 cd/m² instead of 160, and without noise the two readings agree
+    assert readings[0] == pytest.approx(100.0, rel=2e-3) and readings[0] == readings[1]
+
+
+def test_a_bad_noise_is_a_one_line_error() -> None:
+    result = run_calib("sim", "serve", "--meter", "cr", "--noise", "loud")
+    assert result.returncode == 1
+    (line,) = result.stderr.strip().splitlines()
+    assert "meter noise 'loud'" in line
