@@ -101,6 +101,35 @@ def _slope(evaluated: _Evaluated, grid_points: int) -> NDArray[np.float64]:
     return d_Lab_d_XYZ @ slope_XYZ
 
 
+def _damped_step(
+    J: NDArray[np.float64], r: NDArray[np.float64], damping: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Return the damped Gauss-Newton steps (N, 3): (JᵀJ + λ·diag(JᵀJ) + 1e-12) δ = −Jᵀr.
+
+    The 3 × 3 symmetric systems solved in closed form (the adjugate), all at once.
+    """
+    Jt = J.transpose(2, 1, 0)  # (3 unknowns, 3 residuals, N)
+    a, d, f = (np.einsum("in,in->n", Jt[k], Jt[k]) for k in range(3))
+    b = np.einsum("in,in->n", Jt[0], Jt[1])
+    c = np.einsum("in,in->n", Jt[0], Jt[2])
+    e = np.einsum("in,in->n", Jt[1], Jt[2])
+    x, y, z = np.einsum("kin,ni->kn", Jt, r)
+    a = a + (damping * a + 1e-12)
+    d = d + (damping * d + 1e-12)
+    f = f + (damping * f + 1e-12)
+    co_a, co_b, co_c = d * f - e * e, c * e - b * f, b * e - c * d
+    co_d, co_e, co_f = a * f - c * c, b * c - a * e, a * d - b * b
+    scale = -1.0 / (a * co_a + b * co_b + c * co_c)
+    return np.stack(
+        [
+            (co_a * x + co_b * y + co_c * z) * scale,
+            (co_b * x + co_d * y + co_e * z) * scale,
+            (co_c * x + co_e * y + co_f * z) * scale,
+        ],
+        axis=-1,
+    )
+
+
 def _invert(
     model: LutDisplayModel, Lab_target: NDArray[np.float64], guess_RGB: NDArray[np.float64]
 ) -> NDArray[np.float64]:
@@ -143,12 +172,7 @@ def _invert(
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
-        J, r = jacobian[idx], error[idx]
-        JtJ = np.einsum("nij,nik->njk", J, J)
-        gradient = np.einsum("nij,ni->nj", J, r)
-        diagonal = np.einsum("nii->ni", JtJ)
-        system = JtJ + (damping[idx, None] * diagonal + 1e-12)[:, :, None] * np.eye(3)
-        delta = -np.linalg.solve(system, gradient[:, :, None])[:, :, 0]
+        delta = _damped_step(jacobian[idx], error[idx], damping[idx])
         candidate = np.clip(drive[idx] + delta, 0.0, 1.0)
         new_Lab, evaluated = _Lab(table, g, candidate)
         new_error = new_Lab - Lab_target[idx]
