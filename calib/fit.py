@@ -50,6 +50,7 @@ def fit_readings(
     description: str | None = None,
     icc_version: int = 2,
     vcgt: VideoCardGamma | None = None,
+    screen: bool = False,
 ) -> FitResult:
     """Fit ``model`` (or choose one with ``auto``) and measure its held-out error.
 
@@ -62,6 +63,8 @@ def fit_readings(
     are those of the profile as encoded; ``vcgt`` (a
     :class:`~profiles.icc.vcgt.VideoCardGamma`, e.g. from :func:`calibration_vcgt`)
     is the calibration the readings were taken through, embedded as its ``vcgt`` tag.
+    With ``screen``, ``auto`` rules out candidates by their self-fit before their folds
+    (:func:`~calib.verify.select_model`); the report lists them as ruled out.
 
     Raises
     ------
@@ -79,7 +82,7 @@ def fit_readings(
     with warnings.catch_warnings(record=True) as checked:
         warnings.simplefilter("always", FitWarning)
         check_readings(RGB, XYZ_cd_m2)
-    choice, fitted, caught = _fit_every_patch(RGB, XYZ_cd_m2, model, seed, white_XYZ_cd_m2)
+    choice, fitted, caught = _fit_every_patch(RGB, XYZ_cd_m2, model, seed, white_XYZ_cd_m2, screen)
     method = model if choice is None else choice.method
     white = reference_white(RGB, XYZ_cd_m2) if white_XYZ_cd_m2 is None else white_XYZ_cd_m2
     profile = None
@@ -124,6 +127,7 @@ def _fit_every_patch(
     model: str,
     seed: int,
     white_XYZ_cd_m2: NDArray[np.float64] | None,
+    screen: bool = False,
 ) -> tuple[ModelChoice | None, DisplayModel, list[warnings.WarningMessage]]:
     """Choose the model (``auto``) and fit it to every patch; return the choice, the model
     and the FitWarnings of its fit (``auto``'s own fit of it, its warnings given again)."""
@@ -131,7 +135,12 @@ def _fit_every_patch(
     method = model
     if model == "auto":
         choice = select_model(
-            RGB, XYZ_cd_m2, folds=CV_FOLDS, seed=seed, white_XYZ_cd_m2=white_XYZ_cd_m2
+            RGB,
+            XYZ_cd_m2,
+            folds=CV_FOLDS,
+            seed=seed,
+            white_XYZ_cd_m2=white_XYZ_cd_m2,
+            screen=screen,
         )
         method = choice.method
     white = reference_white(RGB, XYZ_cd_m2) if white_XYZ_cd_m2 is None else white_XYZ_cd_m2

@@ -17,12 +17,16 @@ from calib.specs import FitSpec, readable
 __all__ = ["profile_file", "written_profile"]
 
 
-def profile_file(measurements: Path, output: Path, fit: FitSpec) -> CalibrationReport:
+def profile_file(
+    measurements: Path, output: Path, fit: FitSpec, *, screen: bool = True
+) -> CalibrationReport:
     """Profile a measurement file (``.ti3``, ours or ArgyllCMS's): ``calib profile``.
 
     The readings are relative to the brightest white patch, as ArgyllCMS normalises, so
     that ``profcheck`` and our figures agree; the held-out figures are k-fold
-    cross-validated.
+    cross-validated. With ``screen`` (the default), ``auto`` cross-validates only the
+    candidates whose self-fit is not already measurably worse than the best held-out
+    figure (:func:`~calib.verify.select_model`).
     """
     from calib.fit import calibration_vcgt, file_scale_readings, fit_readings
     from profiles.argyll import read_ti3
@@ -39,6 +43,7 @@ def profile_file(measurements: Path, output: Path, fit: FitSpec) -> CalibrationR
             white_XYZ_cd_m2=white,
             description=fit.description or readable(output.stem),
             icc_version=fit.icc_version,
+            screen=screen,
         )
     except CalibError as exc:
         raise CalibError(f"{measurements}: {exc}") from None

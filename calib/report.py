@@ -65,6 +65,10 @@ def display_report(
                 name: _rounded(stats) for name, stats in choice.candidates.items()
             },
         }
+        if choice.ruled_out:
+            model_choice["candidates_ruled_out"] = {
+                name: out.to_json() for name, out in choice.ruled_out.items()
+            }
     return FitReport(
         model=model.method,
         model_requested=requested_model,
@@ -98,11 +102,18 @@ def _display_lines(report: dict[str, Any], warnings: tuple[str, ...]) -> list[st
     if "model_choice" in report:
         lines.append(f"  chosen for    {report['model_choice']['reason']}")
         candidates = report["model_choice"]["candidates_cv_dE2000"]
-        width = max(13, *(len(name) for name in candidates))
+        ruled_out = report["model_choice"].get("candidates_ruled_out", {})
+        width = max(13, *(len(name) for name in (*candidates, *ruled_out)))
         for name, stats in candidates.items():
             lines.append(
                 f"  {name:<{width}} cross-validated ΔE2000 mean {stats['mean']:.3f}  "
                 f"p95 {stats['p95']:.3f}  max {stats['max']:.3f}"
+            )
+        for name, out in ruled_out.items():
+            lines.append(
+                f"  {name:<{width}} ruled out, not cross-validated: self-fit ΔE2000 mean "
+                f"{out['fit_mean']:.3f}, {out['excess']:+.3f} ± {out['standard_error']:.3f} per "
+                f"patch over {out['against']}'s held-out"
             )
     for name, xy in report["primaries_xy"].items():
         lines.append(f"{name.capitalize():<15}x {xy[0]:.4f}  y {xy[1]:.4f}")

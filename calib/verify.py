@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ModelChoice",
     "ProfileAsModel",
+    "RuledOut",
     "anchor_mask",
     "cross_validate",
     "fit_delta_E",
@@ -41,6 +42,18 @@ __all__ = [
 AUTO_STANDARD_ERRORS = 1.0
 #: ... and by more than this much ΔE2000, a difference nobody sees.
 AUTO_FLOOR_DE = 0.01
+
+#: ``select_model(screen=True)`` rules a candidate out without cross-validating it when
+#: its self-fit errors (on the patches cross-validation scores) already exceed the best
+#: held-out errors so far by more than this many standard errors of the paired per-patch
+#: difference ...
+SCREEN_STANDARD_ERRORS = 3.0
+#: ... and by more than this much ΔE2000. Its held-out errors would be larger still
+#: (held-out means exceed self-fit means on the 34 charts of ``bench/unseen_displays.py``
+#: and ``bench/profile_time.py`` but for 0.017 at most), so it could not be chosen: on those
+#: charts 136 of 272 candidates are ruled out, none the one-standard-error rule would
+#: have kept, and every choice is the same.
+SCREEN_FLOOR_DE = 0.02
 
 #: With fewer patches than this to score (besides white, black and the primaries), the
 #: cross-validated errors cannot rank the models: on a 16-patch targen chart of ``ips``
@@ -135,6 +148,7 @@ def _cross_validated(
     white_XYZ_cd_m2: ArrayLike | None,
     *,
     full_fit: DisplayModel | None = None,
+    full_fit_warnings: tuple[warnings.WarningMessage, ...] = (),
 ) -> _CrossValidation:
     """Fit ``method`` to every patch (unless given), then each fold from its parameters.
 
@@ -151,14 +165,9 @@ def _cross_validated(
             f"too few patches for {folds}-fold cross-validation: {len(scored)} besides "
             "white, black and the primaries"
         )
-    caught: list[warnings.WarningMessage] = []
+    caught: tuple[warnings.WarningMessage, ...] = full_fit_warnings
     if full_fit is None:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", FitWarning)
-            try:
-                full_fit = fit_display_model(RGB, XYZ_cd_m2, method=method, white_XYZ_cd_m2=white)
-            except CalibError:
-                full_fit = None
+        full_fit, caught = _full_fit(RGB, XYZ_cd_m2, method, white)
     initial = None if full_fit is None else getattr(full_fit, "fit_parameters", None)
     start = {} if initial is None else {"initial_parameters": initial}
     order = np.random.default_rng(seed).permutation(scored)
@@ -173,7 +182,49 @@ def _cross_validated(
                 RGB[train], XYZ_cd_m2[train], method=method, white_XYZ_cd_m2=white, **start
             )
         delta_E[held] = model_delta_E(model, RGB[held], XYZ_cd_m2[held], white)
-    return _CrossValidation(delta_E[scored], full_fit, tuple(caught))
+    return _CrossValidation(delta_E[scored], full_fit, caught)
+
+
+def _full_fit(
+    RGB: NDArray[np.float64], XYZ_cd_m2: NDArray[np.float64], method: str, white: ArrayLike
+) -> tuple[DisplayModel | None, tuple[warnings.WarningMessage, ...]]:
+    """Return ``method`` fitted to every patch (None if it cannot be) and its FitWarnings."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", FitWarning)
+        try:
+            fitted = fit_display_model(RGB, XYZ_cd_m2, method=method, white_XYZ_cd_m2=white)
+        except CalibError:
+            fitted = None
+    return fitted, tuple(caught)
+
+
+def _ruled_out(
+    fitted: DisplayModel,
+    RGB: NDArray[np.float64],
+    XYZ_cd_m2: NDArray[np.float64],
+    white: ArrayLike,
+    best: str,
+    best_heldout: NDArray[np.float64],
+) -> RuledOut | None:
+    """Return why ``fitted`` is ruled out against ``best``'s held-out errors, or None.
+
+    Its self-fit errors on the scored patches (the non-anchors, in the order of
+    ``best_heldout``) against ``best``'s held-out errors, patch by patch: out when their
+    mean excess is above both :data:`SCREEN_STANDARD_ERRORS` standard errors and
+    :data:`SCREEN_FLOOR_DE`.
+    """
+    scored = ~anchor_mask(RGB)
+    own = model_delta_E(fitted, RGB[scored], XYZ_cd_m2[scored], white)
+    excess = own - best_heldout
+    finite = np.isfinite(excess)
+    if np.sum(finite) < 2 or not np.all(np.isfinite(own)):
+        return None
+    excess = excess[finite]
+    mean = float(excess.mean())
+    se = float(excess.std(ddof=1) / np.sqrt(len(excess)))
+    if mean <= max(SCREEN_STANDARD_ERRORS * se, SCREEN_FLOOR_DE):
+        return None
+    return RuledOut(float(np.mean(own)), mean, se, best)
 
 
 class ProfileAsModel:
@@ -214,6 +265,29 @@ class ProfileAsModel:
 
 
 @dataclass(frozen=True)
+class RuledOut:
+    """A candidate ruled out by its self-fit before it was cross-validated."""
+
+    #: Its self-fit mean ΔE2000 on the patches cross-validation scores.
+    fit_mean: float
+    #: The mean and standard error of its self-fit errors less ``against``'s held-out
+    #: errors, patch by patch, ΔE2000.
+    excess: float
+    standard_error: float
+    #: The candidate with the lowest held-out mean when it was ruled out.
+    against: str
+
+    def to_json(self) -> dict[str, float | str]:
+        """Return the figures rounded as the report rounds them, and ``against``."""
+        return {
+            "fit_mean": round(self.fit_mean, 4),
+            "excess": round(self.excess, 4),
+            "standard_error": round(self.standard_error, 4),
+            "against": self.against,
+        }
+
+
+@dataclass(frozen=True)
 class ModelChoice:
     """Which model was chosen and why."""
 
@@ -228,6 +302,9 @@ class ModelChoice:
     fit_warnings: dict[str, tuple[warnings.WarningMessage, ...]] = field(
         default_factory=dict, repr=False, compare=False
     )
+    #: Candidates ruled out before cross-validation (``select_model(screen=True)``); they
+    #: have no entry in ``candidates`` or ``heldout``.
+    ruled_out: dict[str, RuledOut] = field(default_factory=dict)
 
 
 def _one_curve_is_enough(
@@ -312,25 +389,52 @@ def select_model(
     folds: int = 5,
     seed: int = 0,
     white_XYZ_cd_m2: ArrayLike | None = None,
+    screen: bool = False,
 ) -> ModelChoice:
     """Cross-validate each candidate; choose the simplest one not measurably worse.
 
     Every candidate is scored on the same held-out patches (the same folds), and
     :func:`simplest_not_worse` compares them patch by patch. Candidates are tried
     simplest first.
+
+    With ``screen``, the most complex candidate is cross-validated first and each
+    simpler one is fitted to every patch before its folds: one whose self-fit errors are
+    already measurably worse than the best held-out errors so far (:func:`_ruled_out`) is
+    ruled out without its folds (``ModelChoice.ruled_out``). Not on charts too small to
+    cross-validate (:data:`MIN_SCORED_PATCHES`), where every candidate is scored.
     """
     RGB = np.asarray(RGB, dtype=float)
     XYZ_cd_m2 = np.asarray(XYZ_cd_m2, dtype=float)
-    names = candidates or tuple(DISPLAY_MODEL_METHODS)
-    stats = {}
-    heldout = {}
+    names = tried = candidates or tuple(DISPLAY_MODEL_METHODS)
+    stats: dict[str, dict[str, float]] = {}
+    heldout: dict[str, NDArray[np.float64]] = {}
     unavailable = {}
     fits: dict[str, DisplayModel] = {}
     fit_warnings: dict[str, tuple[warnings.WarningMessage, ...]] = {}
+    ruled_out: dict[str, RuledOut] = {}
+    scored = int(np.sum(~anchor_mask(RGB)))
+    screen = screen and scored >= MIN_SCORED_PATCHES
+    white = reference_white(RGB, XYZ_cd_m2) if white_XYZ_cd_m2 is None else white_XYZ_cd_m2
     with remembered_fits():  # the lut's base is matrix-shaper's fit where the channels add
-        for name in names:
+        for name in reversed(names) if screen else names:
+            start: dict[str, Any] = {}
+            if screen and heldout:
+                fitted, caught = _full_fit(RGB, XYZ_cd_m2, name, white)
+                best = min(heldout, key=lambda n: float(np.nanmean(heldout[n])))
+                out = (
+                    None
+                    if fitted is None
+                    else _ruled_out(fitted, RGB, XYZ_cd_m2, white, best, heldout[best])
+                )
+                if out is not None:
+                    ruled_out[name] = out
+                    continue
+                if fitted is not None:
+                    start = {"full_fit": fitted, "full_fit_warnings": caught}
             try:
-                validated = _cross_validated(RGB, XYZ_cd_m2, name, folds, seed, white_XYZ_cd_m2)
+                validated = _cross_validated(
+                    RGB, XYZ_cd_m2, name, folds, seed, white_XYZ_cd_m2, **start
+                )
             except CalibError as exc:  # e.g. too few patches for this model
                 unavailable[name] = str(exc)
                 continue
@@ -342,7 +446,9 @@ def select_model(
     if not stats:
         raise CalibError("no model can be fitted: " + "; ".join(unavailable.values()))
     names = tuple(n for n in names if n in stats)
-    scored = int(np.sum(~anchor_mask(RGB)))
+    stats = {n: stats[n] for n in names}  # simplest first, however they were tried
+    heldout = {n: heldout[n] for n in names}
+    ruled_out = {n: ruled_out[n] for n in tried if n in ruled_out}
     if scored < MIN_SCORED_PATCHES:
         additive = is_additive(RGB, XYZ_cd_m2)
         error = worst_mixing_error(RGB, XYZ_cd_m2)
@@ -364,4 +470,4 @@ def select_model(
     chosen, reason = simplest_not_worse({n: heldout[n] for n in names}, folds=folds)
     if unavailable:
         reason += "; not tried: " + "; ".join(f"{n} ({why})" for n, why in unavailable.items())
-    return ModelChoice(chosen, stats, reason, heldout, fits, fit_warnings)
+    return ModelChoice(chosen, stats, reason, heldout, fits, fit_warnings, ruled_out)

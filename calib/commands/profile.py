@@ -31,6 +31,12 @@ from calib.commands.options import (
 @vs_option
 @click.option("--description", default=None, help="Profile description (default: the file name).")
 @click.option("--seed", default=0, show_default=True, help="Seed of the cross-validation split.")
+@click.option(
+    "--all-candidates",
+    is_flag=True,
+    help="With --model auto, cross-validate every candidate; by default one whose self-fit "
+    "is already measurably worse than the best held-out figure is ruled out first.",
+)
 def command(
     measurements: Path,
     output: Path | None,
@@ -40,6 +46,7 @@ def command(
     references: str,
     description: str | None,
     seed: int,
+    all_candidates: bool,
 ) -> None:
     """Build an ICC display profile from MEASUREMENTS (.ti3, ours or ArgyllCMS's).
 
@@ -57,7 +64,9 @@ def command(
         references=references_from(references),
         seed=seed,
     )
-    report = profile_file(measurements, output or measurements.with_suffix(".icc"), fit)
+    report = profile_file(
+        measurements, output or measurements.with_suffix(".icc"), fit, screen=not all_candidates
+    )
     if as_json:
         click.echo(json.dumps(report.to_json()))
     else:

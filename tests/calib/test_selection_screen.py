@@ -1,0 +1,155 @@
+"""``select_model(screen=True)``: candidates ruled out by their self-fit, before their folds.
+
+A candidate whose self-fit errors are already measurably worse than the best held-out
+errors is ruled out; the others are cross-validated exactly as without the screen, and the
+choice is the same. ``calib profile`` screens by default and its report says which
+candidates were ruled out; ``--all-candidates`` cross-validates them all.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from calib.fit import fit_readings
+from calib.report import format_display_report
+from calib.verify import SCREEN_STANDARD_ERRORS, select_model
+from drivers.sim import SimulatedDisplay
+from profiles.argyll import write_ti3
+from tests.helpers import run_calib_in_process
+
+CANDIDATES = ("matrix-gamma", "matrix-gog", "lut")
+
+
+def chart(rng, count):
+    """A targen-like chart: 4 whites, 4 blacks, the primaries, random colours."""
+    return np.vstack([np.ones((4, 3)), np.zeros((4, 3)), np.eye(3), rng.random((count - 11, 3))])
+
+
+def measured(preset, RGB, rng, noise=0.003):
+    return SimulatedDisplay(preset).XYZ_cd_m2(RGB) * (1 + rng.normal(0, noise, RGB.shape))
+
+
+def both(RGB, XYZ, candidates=CANDIDATES):
+    return (
+        select_model(RGB, XYZ, candidates=candidates),
+        select_model(RGB, XYZ, candidates=candidates, screen=True),
+    )
+
+
+def assert_the_same_for_the_cross_validated(full, screened):
+    assert screened.method == full.method
+    assert screened.reason == full.reason
+    assert list(screened.candidates) == [n for n in full.candidates if n in screened.candidates]
+    assert set(screened.candidates) | set(screened.ruled_out) == set(full.candidates)
+    for name in screened.candidates:
+        np.testing.assert_array_equal(screened.heldout[name], full.heldout[name])
+        assert screened.candidates[name] == full.candidates[name]
+
+
+def test_matrix_models_on_woled_are_ruled_out_by_their_self_fit(rng):
+    RGB = chart(rng, 150)
+    full, screened = both(RGB, measured("woled", RGB, rng))
+    assert full.method == "lut" and full.ruled_out == {}
+    assert_the_same_for_the_cross_validated(full, screened)
+    assert set(screened.ruled_out) == {"matrix-gamma", "matrix-gog"}
+    for name, out in screened.ruled_out.items():
+        assert out.against == "lut"
+        assert out.excess > SCREEN_STANDARD_ERRORS * out.standard_error
+        # ruled out on figures that are worse than the lut's held-out, and its
+        # cross-validated figure (without the screen) is worse still
+        assert out.fit_mean > full.candidates["lut"]["mean"]
+        assert full.candidates[name]["mean"] >= out.fit_mean - 0.02
+
+
+def test_an_additive_display_keeps_its_matrix_model_through_the_screen(rng):
+    RGB = chart(rng, 120)
+    full, screened = both(RGB, measured("ips", RGB, rng))
+    assert full.method == "matrix-gog"
+    assert_the_same_for_the_cross_validated(full, screened)
+    assert "matrix-gog" in screened.candidates and "lut" in screened.candidates
+    assert set(screened.ruled_out) <= {"matrix-gamma"}
+
+
+def test_a_chart_too_small_to_cross_validate_is_not_screened(rng):
+    RGB = chart(rng, 16)  # 5 patches scored
+    XYZ = measured("woled", RGB, rng)
+    screened = select_model(
+        RGB, XYZ, candidates=("matrix-gog-shared", "matrix-gog", "lut"), screen=True
+    )
+    assert screened.ruled_out == {}
+    assert screened.reason.startswith("only 5 patches")
+
+
+def test_the_report_lists_the_ruled_out(rng):
+    RGB = chart(rng, 80)
+    result = fit_readings(RGB, measured("woled", RGB, rng), screen=True)
+    choice = result.report.to_json()["model_choice"]
+    ruled_out = choice["candidates_ruled_out"]
+    assert set(ruled_out) == {
+        "matrix-gamma",
+        "matrix-gog-shared",
+        "matrix-para-shared",
+        "matrix-gog",
+        "matrix-para",
+        "matrix-shaper",
+    }
+    assert set(choice["candidates_cv_dE2000"]) == {"lut-para", "lut"}
+    assert ruled_out["matrix-gog"]["against"] in ("lut-para", "lut")
+    lines = format_display_report(result.report).splitlines()
+    line = next(text for text in lines if text.strip().startswith("matrix-gog "))
+    out = ruled_out["matrix-gog"]
+    assert line.split() == [
+        "matrix-gog",
+        "ruled",
+        "out,",
+        "not",
+        "cross-validated:",
+        "self-fit",
+        "ΔE2000",
+        "mean",
+        f"{out['fit_mean']:.3f},",
+        f"{out['excess']:+.3f}",
+        "±",
+        f"{out['standard_error']:.3f}",
+        "per",
+        "patch",
+        "over",
+        f"{out['against']}'s",
+        "held-out",
+    ]
+
+
+def test_calib_profile_screens_and_all_candidates_does_not(rng, tmp_path: Path):
+    RGB = chart(rng, 60)
+    write_ti3(tmp_path / "w.ti3", RGB, measured("woled", RGB, rng), description="woled")
+    reports = {}
+    for label, extra in (("screened", ()), ("all", ("--all-candidates",))):
+        done = run_calib_in_process(
+            "profile",
+            "w.ti3",
+            "-o",
+            f"{label}.icc",
+            "--json",
+            "--description",
+            "w",
+            *extra,
+            cwd=tmp_path,
+        )
+        assert done.returncode == 0, done.stderr
+        reports[label] = json.loads(done.stdout)["model_choice"]
+    screened, every = reports["screened"], reports["all"]
+    assert "candidates_ruled_out" not in every
+    ruled_out = screened["candidates_ruled_out"]
+    assert {"matrix-gamma", "matrix-shaper"} <= set(ruled_out)
+    cross_validated = screened["candidates_cv_dE2000"]
+    assert set(ruled_out) | set(cross_validated) == set(every["candidates_cv_dE2000"])
+    for name, stats in cross_validated.items():
+        assert stats == every["candidates_cv_dE2000"][name]
+    assert screened["reason"] == every["reason"]
+    # the same profile, but for the header's date and ID
+    assert (tmp_path / "screened.icc").read_bytes()[128:] == (tmp_path / "all.icc").read_bytes()[
+        128:
+    ]
