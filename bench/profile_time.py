@@ -44,7 +44,7 @@ MATRIX_MODEL = "matrix-gog"
 #: gamut report calib/gamut/hull.py, the lut's inverse table its own k-d tree,
 #: calib/model/lut/nearest.py, and its mesh report calib/gamut/hull.py's planes).
 IMPORTS = (
-    "import calib.commands.profile, calib.calibrate, calib.fit, calib.model, calib.verify, "
+    "import calib.commands.profile, calib.profiling, calib.fit, calib.model, calib.verify, "
     "calib.gamut, calib.report, profiles.icc, profiles.lcms"
 )
 #: ``auto``'s: the lut modules too (the lut is its choice on these files).
@@ -194,7 +194,7 @@ def where_the_time_goes(ti3: Path, folder: Path) -> list[str]:
         "import collections, sys, time, warnings\n"
         "from pathlib import Path\n"
         "import calib.model, calib.verify, calib.model.lut.inverse  # times without imports\n"
-        "from calib.calibrate import profile_file\n"
+        "from calib.profiling import profile_file\n"
         "from calib.specs import FitSpec\n"
         "real = calib.model.fit_display_model\n"
         "spent = collections.Counter(); calls = collections.Counter()\n"
@@ -207,13 +207,26 @@ def where_the_time_goes(ti3: Path, folder: Path) -> list[str]:
         "calib.verify.fit_display_model = fit\n"
         "import calib.fit\n"
         "calib.fit.fit_display_model = fit\n"
+        "def timed(module, name, label):\n"
+        "    real = getattr(module, name)\n"
+        "    def run(*args, **options):\n"
+        "        start = time.perf_counter()\n"
+        "        try:\n"
+        "            return real(*args, **options)\n"
+        "        finally:\n"
+        "            spent[label] += time.perf_counter() - start; calls[label] += 1\n"
+        "    setattr(module, name, run)\n"
+        "import calib.gamut, calib.model.lut.model\n"
+        "timed(calib.model.lut.model, 'inverse_lut', '(the lut inverse table)')\n"
+        "timed(calib.gamut, 'gamut_report', '(the gamut report)')\n"
         "warnings.simplefilter('ignore')\n"
         "start = time.perf_counter()\n"
         f"profile_file(Path({str(ti3)!r}), Path({str(folder / 'breakdown.icc')!r}), FitSpec())\n"
         "total = time.perf_counter() - start\n"
-        "print(f'  in process (read, fit, write, gamut report): {total:.2f} s, of which fits:')\n"
+        "print(f'  in process (read, fit, write, gamut report): {total:.2f} s, of which:')\n"
         "for name, s in spent.most_common():\n"
-        "    print(f'    {name:20s} {calls[name]:2d} fits {s:6.2f} s')\n"
+        "    what = 'fits' if name in calib.model.DISPLAY_MODEL_METHODS else 'call'\n"
+        "    print(f'    {name:24s} {calls[name]:2d} {what} {s:6.2f} s')\n"
     )
     return lines + run([sys.executable, "-c", script], folder).rstrip().splitlines()
 
