@@ -155,10 +155,12 @@ def _invert(
     Lab_target = Lab_target * np.array([_CLIP_LIGHTNESS_WEIGHT, 1.0, 1.0])
     seeds = to_drive(grid_nodes(17))
     seeds_Lab, _ = _Lab(table, g, seeds)
-    distance, nearest = KDTree.build(seeds_Lab).query(Lab_target)
     drive = to_drive(guess_RGB)
     Lab, guessed = _Lab(table, g, drive)
-    use_seed = distance < np.linalg.norm(Lab - Lab_target, axis=1)
+    guess_distance = np.linalg.norm(Lab - Lab_target, axis=1)
+    # only seeds nearer than the node's own start matter
+    distance, nearest = KDTree.build(seeds_Lab).query(Lab_target, bound=guess_distance)
+    use_seed = (nearest < len(seeds)) & (distance < guess_distance)
     jacobian = np.empty((len(drive), 3, 3))
     jacobian[~use_seed] = _slope(guessed.subset(~use_seed), g)
     drive[use_seed] = seeds[nearest[use_seed]]

@@ -83,8 +83,15 @@ class KDTree:
         gap = np.maximum(below, above)
         return gap[:, 0] ** 2 + gap[:, 1] ** 2 + gap[:, 2] ** 2
 
-    def query(self, queries: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
-        """Return each query's distance to the nearest point, and that point's index."""
+    def query(
+        self, queries: NDArray[np.float64], bound: NDArray[np.float64] | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+        """Return each query's distance to the nearest point, and that point's index.
+
+        With ``bound`` (one a query), only points nearer than it are looked for: a query
+        with none gets its bound and the index ``len(points)``; the search skips every
+        node farther than the bound, so a query with a tight bound costs little.
+        """
         queries = np.asarray(queries, dtype=np.float64).reshape(-1, 3)
         count = len(queries)
         everyone = np.arange(count)
@@ -93,7 +100,7 @@ class KDTree:
         for _ in range(self.depth):
             right = queries[everyone, self.split_axis[node]] >= self.split_value[node]
             node = 2 * node + 1 + right
-        best = np.full(count, np.inf)
+        best = np.full(count, np.inf) if bound is None else np.square(bound, dtype=np.float64)
         best_index = np.full(count, len(self.points), dtype=np.intp)
         self._leaves(queries, everyone, node, best, best_index)
         # every node no farther than the bound, level by level, then its leaves' points
