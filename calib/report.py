@@ -110,10 +110,16 @@ def _display_lines(report: dict[str, Any], warnings: tuple[str, ...]) -> list[st
                 f"p95 {stats['p95']:.3f}  max {stats['max']:.3f}"
             )
         for name, out in ruled_out.items():
+            what = (
+                "ruled out, not cross-validated: self-fit ΔE2000 mean"
+                if out["folds"] == 0
+                else f"ruled out after {out['folds']} fold{'s' * (out['folds'] > 1)}: held-out "
+                "ΔE2000 mean"
+            )
             lines.append(
-                f"  {name:<{width}} ruled out, not cross-validated: self-fit ΔE2000 mean "
-                f"{out['fit_mean']:.3f}, {out['excess']:+.3f} ± {out['standard_error']:.3f} per "
-                f"patch over {out['against']}'s held-out"
+                f"  {name:<{width}} {what} {out['mean']:.3f} on {out['patches']} patches, "
+                f"{out['excess']:+.3f} ± {out['standard_error']:.3f} per patch over "
+                f"{out['against']}'s held-out"
             )
     for name, xy in report["primaries_xy"].items():
         lines.append(f"{name.capitalize():<15}x {xy[0]:.4f}  y {xy[1]:.4f}")

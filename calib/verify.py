@@ -46,13 +46,15 @@ AUTO_FLOOR_DE = 0.01
 #: ``select_model(screen=True)`` rules a candidate out without cross-validating it when
 #: its self-fit errors (on the patches cross-validation scores) already exceed the best
 #: held-out errors so far by more than this many standard errors of the paired per-patch
-#: difference ...
+#: difference, and between its folds when its held-out errors on the folds done so far
+#: exceed the best's on the same patches by as much ...
 SCREEN_STANDARD_ERRORS = 3.0
-#: ... and by more than this much ΔE2000. Its held-out errors would be larger still
-#: (held-out means exceed self-fit means on the 34 charts of ``bench/unseen_displays.py``
-#: and ``bench/profile_time.py`` but for 0.017 at most), so it could not be chosen: on those
-#: charts 136 of 272 candidates are ruled out, none the one-standard-error rule would
-#: have kept, and every choice is the same.
+#: ... and by more than this much ΔE2000. Its held-out errors on every patch would be
+#: larger (held-out means exceed self-fit means on the 34 charts of
+#: ``bench/unseen_displays.py`` and ``bench/profile_time.py`` but for 0.017 at most), so
+#: it could not be chosen: on those charts 136 of 272 candidates are ruled out by their
+#: self-fit and 12 more after 1-4 of their 5 folds (34 fold fits not made), none the
+#: one-standard-error rule would have kept, and every choice is the same.
 SCREEN_FLOOR_DE = 0.02
 
 #: With fewer patches than this to score (besides white, black and the primaries), the
@@ -137,6 +139,8 @@ class _CrossValidation:
     heldout: NDArray[np.float64]
     full_fit: DisplayModel | None
     full_fit_warnings: tuple[warnings.WarningMessage, ...] = ()
+    #: Why the folds stopped early (``heldout`` is NaN on the patches not held out).
+    ruled_out: RuledOut | None = None
 
 
 def _cross_validated(
@@ -149,11 +153,15 @@ def _cross_validated(
     *,
     full_fit: DisplayModel | None = None,
     full_fit_warnings: tuple[warnings.WarningMessage, ...] = (),
+    against: tuple[str, NDArray[np.float64]] | None = None,
 ) -> _CrossValidation:
     """Fit ``method`` to every patch (unless given), then each fold from its parameters.
 
     A fit to every patch that fails leaves the folds to start from the readings (and
-    to fail with their own message, as they did before they were warm-started).
+    to fail with their own message, as they did before they were warm-started). With
+    ``against`` (a candidate's name and held-out errors), the folds stop once the
+    held-out errors so far are measurably worse than its on the same patches
+    (:func:`_measurably_worse`): the result's ``ruled_out`` says so.
     """
     RGB = np.asarray(RGB, dtype=float)
     XYZ_cd_m2 = np.asarray(XYZ_cd_m2, dtype=float)
@@ -172,7 +180,15 @@ def _cross_validated(
     start = {} if initial is None else {"initial_parameters": initial}
     order = np.random.default_rng(seed).permutation(scored)
     delta_E = np.full(len(RGB), np.nan)
+    compared = np.full(len(RGB), np.nan)
+    if against is not None:
+        compared[scored] = against[1]
     for fold in range(folds):
+        if against is not None and fold > 0:  # the folds so far against the best's errors
+            done = np.concatenate([order[k::folds] for k in range(fold)])
+            out = _measurably_worse(delta_E[done], compared[done], against[0], fold)
+            if out is not None:
+                return _CrossValidation(delta_E[scored], full_fit, caught, out)
         held = order[fold::folds]
         train = np.ones(len(RGB), dtype=bool)
         train[held] = False
@@ -215,16 +231,30 @@ def _ruled_out(
     """
     scored = ~anchor_mask(RGB)
     own = model_delta_E(fitted, RGB[scored], XYZ_cd_m2[scored], white)
-    excess = own - best_heldout
+    if not np.all(np.isfinite(own)):
+        return None
+    return _measurably_worse(own, best_heldout, best, 0)
+
+
+def _measurably_worse(
+    own: NDArray[np.float64], best: NDArray[np.float64], best_name: str, folds: int
+) -> RuledOut | None:
+    """Return a :class:`RuledOut` if ``own`` errors are measurably worse than ``best``'s.
+
+    Patch by patch on the same patches: the mean excess above both
+    :data:`SCREEN_STANDARD_ERRORS` standard errors and :data:`SCREEN_FLOOR_DE`. ``folds``
+    says what ``own`` is: 0 the self-fit errors, k the held-out errors of k folds.
+    """
+    excess = own - best
     finite = np.isfinite(excess)
-    if np.sum(finite) < 2 or not np.all(np.isfinite(own)):
+    if np.sum(finite) < 2:
         return None
     excess = excess[finite]
     mean = float(excess.mean())
     se = float(excess.std(ddof=1) / np.sqrt(len(excess)))
     if mean <= max(SCREEN_STANDARD_ERRORS * se, SCREEN_FLOOR_DE):
         return None
-    return RuledOut(float(np.mean(own)), mean, se, best)
+    return RuledOut(float(np.mean(own[finite])), mean, se, best_name, folds, int(finite.sum()))
 
 
 class ProfileAsModel:
@@ -266,24 +296,29 @@ class ProfileAsModel:
 
 @dataclass(frozen=True)
 class RuledOut:
-    """A candidate ruled out by its self-fit before it was cross-validated."""
+    """A candidate ruled out before all its folds: by its self-fit, or after some folds."""
 
-    #: Its self-fit mean ΔE2000 on the patches cross-validation scores.
-    fit_mean: float
-    #: The mean and standard error of its self-fit errors less ``against``'s held-out
-    #: errors, patch by patch, ΔE2000.
+    #: Its mean ΔE2000 on ``patches`` patches: its self-fit errors (``folds`` 0) or its
+    #: held-out errors on the ``folds`` folds it was cross-validated on.
+    mean: float
+    #: The mean and standard error of those errors less ``against``'s held-out errors,
+    #: patch by patch, ΔE2000.
     excess: float
     standard_error: float
     #: The candidate with the lowest held-out mean when it was ruled out.
     against: str
+    folds: int = 0
+    patches: int = 0
 
-    def to_json(self) -> dict[str, float | str]:
+    def to_json(self) -> dict[str, float | int | str]:
         """Return the figures rounded as the report rounds them, and ``against``."""
         return {
-            "fit_mean": round(self.fit_mean, 4),
+            "mean": round(self.mean, 4),
             "excess": round(self.excess, 4),
             "standard_error": round(self.standard_error, 4),
             "against": self.against,
+            "folds": self.folds,
+            "patches": self.patches,
         }
 
 
@@ -429,14 +464,18 @@ def select_model(
                 if out is not None:
                     ruled_out[name] = out
                     continue
+                start = {"against": (best, heldout[best])}
                 if fitted is not None:
-                    start = {"full_fit": fitted, "full_fit_warnings": caught}
+                    start |= {"full_fit": fitted, "full_fit_warnings": caught}
             try:
                 validated = _cross_validated(
                     RGB, XYZ_cd_m2, name, folds, seed, white_XYZ_cd_m2, **start
                 )
             except CalibError as exc:  # e.g. too few patches for this model
                 unavailable[name] = str(exc)
+                continue
+            if validated.ruled_out is not None:
+                ruled_out[name] = validated.ruled_out
                 continue
             heldout[name] = validated.heldout
             stats[name] = delta_E_statistics(heldout[name])

@@ -12,10 +12,11 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from calib.fit import fit_readings
-from calib.report import format_display_report
-from calib.verify import SCREEN_STANDARD_ERRORS, select_model
+from calib.report import _display_lines, format_display_report
+from calib.verify import SCREEN_STANDARD_ERRORS, _cross_validated, select_model
 from drivers.sim import SimulatedDisplay
 from profiles.argyll import write_ti3
 from tests.helpers import run_calib_in_process
@@ -60,8 +61,9 @@ def test_matrix_models_on_woled_are_ruled_out_by_their_self_fit(rng):
         assert out.excess > SCREEN_STANDARD_ERRORS * out.standard_error
         # ruled out on figures that are worse than the lut's held-out, and its
         # cross-validated figure (without the screen) is worse still
-        assert out.fit_mean > full.candidates["lut"]["mean"]
-        assert full.candidates[name]["mean"] >= out.fit_mean - 0.02
+        assert out.folds == 0 and out.patches == len(full.heldout["lut"])
+        assert out.mean > full.candidates["lut"]["mean"]
+        assert full.candidates[name]["mean"] >= out.mean - 0.02
 
 
 def test_an_additive_display_keeps_its_matrix_model_through_the_screen(rng):
@@ -83,12 +85,33 @@ def test_a_chart_too_small_to_cross_validate_is_not_screened(rng):
     assert screened.reason.startswith("only 5 patches")
 
 
+def test_the_folds_stop_once_measurably_worse_than_the_best(rng):
+    RGB = chart(rng, 150)
+    XYZ = measured("woled", RGB, rng)
+    plain = _cross_validated(RGB, XYZ, "matrix-gog", 5, 0, None)
+    assert plain.ruled_out is None and np.all(np.isfinite(plain.heldout))
+    # against its own errors: never measurably worse, every fold, the same errors
+    same = _cross_validated(RGB, XYZ, "matrix-gog", 5, 0, None, against=("it", plain.heldout))
+    assert same.ruled_out is None
+    np.testing.assert_array_equal(same.heldout, plain.heldout)
+    # against errors far lower: out after the first fold, on that fold's patches only
+    better = np.full_like(plain.heldout, 0.1)
+    out = _cross_validated(RGB, XYZ, "matrix-gog", 5, 0, None, against=("oracle", better))
+    assert out.ruled_out is not None
+    assert out.ruled_out.folds == 1 and out.ruled_out.against == "oracle"
+    first = np.isfinite(out.heldout)
+    assert out.ruled_out.patches == int(first.sum()) == len(range(0, 139, 5))
+    np.testing.assert_array_equal(out.heldout[first], plain.heldout[first])
+    assert out.ruled_out.mean == pytest.approx(plain.heldout[first].mean())
+    assert out.ruled_out.excess == pytest.approx(plain.heldout[first].mean() - 0.1)
+
+
 def test_the_report_lists_the_ruled_out(rng):
     RGB = chart(rng, 80)
     result = fit_readings(RGB, measured("woled", RGB, rng), screen=True)
     choice = result.report.to_json()["model_choice"]
     ruled_out = choice["candidates_ruled_out"]
-    assert set(ruled_out) == {
+    matrix = {
         "matrix-gamma",
         "matrix-gog-shared",
         "matrix-para-shared",
@@ -96,7 +119,10 @@ def test_the_report_lists_the_ruled_out(rng):
         "matrix-para",
         "matrix-shaper",
     }
-    assert set(choice["candidates_cv_dE2000"]) == {"lut-para", "lut"}
+    assert matrix <= set(ruled_out)
+    assert "lut" in choice["candidates_cv_dE2000"]
+    assert set(ruled_out) | set(choice["candidates_cv_dE2000"]) == matrix | {"lut-para", "lut"}
+    assert all(ruled_out[name]["folds"] == 0 for name in matrix)
     assert ruled_out["matrix-gog"]["against"] in ("lut-para", "lut")
     lines = format_display_report(result.report).splitlines()
     line = next(text for text in lines if text.strip().startswith("matrix-gog "))
@@ -110,7 +136,10 @@ def test_the_report_lists_the_ruled_out(rng):
         "self-fit",
         "ΔE2000",
         "mean",
-        f"{out['fit_mean']:.3f},",
+        f"{out['mean']:.3f}",
+        "on",
+        f"{out['patches']}",
+        "patches,",
         f"{out['excess']:+.3f}",
         "±",
         f"{out['standard_error']:.3f}",
@@ -120,6 +149,24 @@ def test_the_report_lists_the_ruled_out(rng):
         f"{out['against']}'s",
         "held-out",
     ]
+
+
+def test_a_candidate_ruled_out_after_its_folds_is_reported_so(rng):
+    RGB = chart(rng, 40)
+    report = fit_readings(RGB, measured("woled", RGB, rng), screen=True).report.to_json()
+    report["model_choice"].setdefault("candidates_ruled_out", {})["lut-para"] = {
+        "mean": 0.988,
+        "excess": 0.135,
+        "standard_error": 0.04,
+        "against": "lut",
+        "folds": 2,
+        "patches": 223,
+    }
+    lines = [line.strip() for line in _display_lines(report, ())]
+    assert (
+        "lut-para           ruled out after 2 folds: held-out ΔE2000 mean 0.988 on 223 "
+        "patches, +0.135 ± 0.040 per patch over lut's held-out"
+    ) in lines
 
 
 def test_calib_profile_screens_and_all_candidates_does_not(rng, tmp_path: Path):
