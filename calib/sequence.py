@@ -7,6 +7,7 @@ how long a real instrument would have taken.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -17,8 +18,19 @@ from numpy.typing import NDArray
 from calib.errors import CalibError
 from calib.timing.settle import LuminanceGuess, SettleModel
 from drivers.base import Clock, Colorimeter, PatternGenerator, Reading
+from drivers.colorimeters.errors import TooDarkError
 
-__all__ = ["MeasuredPatch", "Runner", "UnchangingReadings"]
+__all__ = ["BELOW_RANGE_MAX_LEVEL", "MeasuredPatch", "Runner", "UnchangingReadings"]
+
+logger = logging.getLogger(__name__)
+
+#: A patch the meter says is too dark to read is taken as 0 cd/m² when its Rec. 709 luma
+#: (of the linearised code values) is at most this share of white: an OLED's black, or a
+#: near-black grey, under the meter's floor. A brighter patch that the meter cannot read
+#: stops the run (the meter is not on the screen, or the patch is too small).
+BELOW_RANGE_MAX_LEVEL = 0.01
+#: The warning a reading taken as 0 cd/m² carries (:attr:`drivers.base.Reading.warnings`).
+BELOW_RANGE_WARNING = "below the meter's range: taken as 0 cd/m²"
 
 
 @dataclass(frozen=True)
@@ -125,6 +137,8 @@ class Runner:
         self.bit_depth = bit_depth
         self.window_percent = window_percent
         self.unchanging = UnchangingReadings()
+        #: Sample ids of the patches read as 0 cd/m² (too dark for the meter).
+        self.below_range: list[str] = []
 
     def measure_one(self, index: int, sample_id: str, RGB: NDArray[np.float64]) -> MeasuredPatch:
         self.generator.show(
@@ -135,7 +149,10 @@ class Runner:
         wait_s = self.wait_before_s(RGB)
         self.settle_total_s += wait_s
         self.clock.sleep(wait_s)
-        reading = self.meter.measure()
+        try:
+            reading = self.meter.measure()
+        except TooDarkError as error:
+            reading = self._below_range(sample_id, RGB, error)
         if not all(math.isfinite(v) for v in reading.XYZ_cd_m2):
             raise CalibError(
                 f"the meter returned a non-finite reading {reading.XYZ_cd_m2} for patch "
@@ -147,6 +164,32 @@ class Runner:
         if self.on_reading is not None:
             self.on_reading(patch)
         return patch
+
+    def _below_range(
+        self, sample_id: str, RGB: NDArray[np.float64], error: TooDarkError
+    ) -> Reading:
+        """Return a 0 cd/m² reading for a dark patch the meter cannot read, or re-raise."""
+        from calib.timing.settle import LUMA_WEIGHTS, linearised
+
+        level = float(linearised(np.reshape(RGB, (1, 3)))[0] @ LUMA_WEIGHTS)
+        if level > BELOW_RANGE_MAX_LEVEL:
+            raise error
+        self.below_range.append(sample_id)
+        if len(self.below_range) == 1:
+            logger.info(
+                "patch %s (RGB %s) is under the meter's range (%s): taken as 0 cd/m², as are "
+                "any darker patches it cannot read",
+                sample_id,
+                ",".join(f"{float(v):.4g}" for v in RGB),
+                str(error).rsplit(" (", 1)[-1].rstrip(")"),
+            )
+        return Reading(
+            (0.0, 0.0, 0.0),
+            self.clock.monotonic(),
+            0.0,
+            self.meter.identity,
+            (BELOW_RANGE_WARNING,),
+        )
 
     def wait_before_s(self, RGB: NDArray[np.float64]) -> float:
         """Return the settle wait before reading a patch about to be shown, s."""
