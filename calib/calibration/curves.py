@@ -272,7 +272,8 @@ def curves_for(
     to its target ended with one channel far above the others (red at 24.9 of 255, held
     over codes 10-15 as the curves are non-decreasing). Where the target is
     out of reach the first answer stays (on a WOLED, whose model is off near black, it
-    was the better one).
+    was the better one), but for the dark entries the model cannot guide at all, which
+    follow the ray of the first one above them it can (:func:`_dark_end_along_the_ray`).
     """
     XYZ = np.asarray(XYZ_cd_m2, dtype=np.float64)
     start = np.repeat(np.linspace(0, 1, len(XYZ))[:, None], 3, 1)
@@ -288,7 +289,83 @@ def curves_for(
         RGB[missed[reached]] = again[reached]
     if native_black:
         RGB[0] = 0.0
+    RGB = _dark_end_along_the_ray(model, XYZ, np.clip(RGB, 0.0, 1.0))
     return np.maximum.accumulate(np.clip(RGB, 0.0, 1.0), axis=0)
+
+
+#: A dark entry the model leaves further than this share of its target's Y from it is
+#: one the model cannot guide (on ``woled``, whose model's black is 500 times too bright,
+#: 0.2 to 900 times the target; elsewhere at most 0.07).
+FAR_FROM_TARGET = 0.1
+
+
+def _toe_ends(model: XYZPredictor) -> NDArray[np.float64]:
+    """Each channel's toe end: the largest code value (up to 0.2) at which the base model
+    (the uncorrected one, where ``model`` has a ``base``) shows nothing for that channel
+    alone over its black; 0 where it has no toe."""
+    base = getattr(model, "base", model)
+    grid = np.linspace(0.0, 0.2, 201)
+    black = np.asarray(base.XYZ_cd_m2(np.zeros(3)), dtype=np.float64)
+    floor = 1e-9 * float(np.asarray(base.white_XYZ_cd_m2)[1])
+    ends = np.zeros(3)
+    for channel in range(3):
+        RGB = np.zeros((len(grid), 3))
+        RGB[:, channel] = grid
+        shown = np.asarray(base.XYZ_cd_m2(RGB), dtype=np.float64)
+        flat = np.max(np.abs(shown - black), axis=1) <= floor
+        ends[channel] = grid[-1] if flat.all() else grid[max(int(np.argmin(flat)) - 1, 0)]
+    return ends
+
+
+def _dark_end_along_the_ray(
+    model: XYZPredictor, XYZ: NDArray[np.float64], RGB: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Return ``RGB`` with the dark entries the model cannot guide scaled down the ray of
+    the first one above them it can.
+
+    In the lowest quarter of the inputs an entry is unguided where the model misses its
+    target (brighter than the black) by more than :data:`FAR_FROM_TARGET` of its Y, and
+    so are the entries just above the highest of those that send a channel into that
+    channel's toe (where the model says the channel shows nothing, so any code value
+    there fits) while another is above its own. (A toe alone is no sign: the simulated
+    ``crosstalk`` display has a real one, and its dark greys rightly leave blue in it.)
+    Below the highest unguided entry the curves keep the channel ratios of the entry
+    just above it (the reference) and scale them by the share of its luminance over
+    black each target has, to the power 1/γ, γ the exponent the curves themselves have
+    between the reference and twice its input.
+
+    On the simulated ``woled`` (a white sub-pixel that follows the least channel; a
+    model with a toe in blue up to code 13) the dark greys went out with blue at 0-10 of
+    255 under red and green at 16, read noise-free: tone ΔE2000 1.05 at code 20 on
+    BT.1886 and 0.69 at 16 on gamma 2.2; along the ray 0.63 and 0.44.
+    """
+    n = len(XYZ)
+    black_Y = float(XYZ[0, 1])
+    dark = np.arange(1, max(2, n // 4))
+    shown = np.asarray(model.XYZ_cd_m2(RGB[dark]), dtype=np.float64)
+    far = np.max(np.abs(shown - XYZ[dark]), axis=1) > FAR_FROM_TARGET * np.maximum(
+        XYZ[dark, 1], 1e-12
+    )
+    far &= XYZ[dark, 1] > black_Y  # (a target darker than the black: no entry shows it)
+    if not far.any():
+        return RGB
+    toe = _toe_ends(model)
+    in_toe = np.any(RGB[dark] < toe, axis=1) & np.any(RGB[dark] > 1.2 * toe, axis=1)
+    last = int(np.flatnonzero(far)[-1])
+    while last + 1 < len(dark) and in_toe[last + 1]:
+        last += 1
+    ref = int(dark[last]) + 1
+    twice = min(2 * ref, n - 1)
+    Y_ref, Y_twice = float(XYZ[ref, 1]) - black_Y, float(XYZ[twice, 1]) - black_Y
+    code_ref, code_twice = float(RGB[ref].mean()), float(RGB[twice].mean())
+    if Y_ref <= 0.0 or Y_twice <= Y_ref or code_ref <= 0.0 or code_twice <= code_ref:
+        return RGB
+    gamma = float(np.clip(np.log(Y_twice / Y_ref) / np.log(code_twice / code_ref), 1.0, 4.0))
+    below = np.arange(1, ref)
+    share = np.clip(np.maximum(XYZ[below, 1] - black_Y, 0.0) / Y_ref, 0.0, 1.0)
+    out = RGB.copy()
+    out[below] = share[:, None] ** (1.0 / gamma) * RGB[ref][None, :]
+    return out
 
 
 def levels_kept(curves: ArrayLike, *, bits: int = 8) -> tuple[int, int, int]:

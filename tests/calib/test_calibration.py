@@ -388,3 +388,40 @@ def test_calibrate_html_is_the_verification_report_of_the_run(tmp_path: Path) ->
     # self-contained: inline scripts only (the 3-D gamut view), nothing fetched
     assert "https://" not in page and "<script src" not in page and "<link" not in page
     assert f"{report.calibration.readings['refinement']}" in page
+
+
+@pytest.mark.parametrize("tone", ["gamma:2.2", "bt1886"])
+def test_the_dark_greys_the_model_cannot_guide_follow_the_ray_above_them(tone: str) -> None:
+    from bench.calibration_score import score_calibration
+    from calib.calibration.corrected import grey_corrected
+    from calib.calibration.curves import resolve_target
+    from calib.calibration.refine import refine, sample_curves
+    from calib.calibration.run import CHARACTERISATION_RGB, CURVE_MODEL
+    from calib.model import fit_display_model
+    from drivers.sim.display import SimulatedDisplay
+
+    # a WOLED's white sub-pixel follows the least channel, and the model of its 16
+    # patches puts a toe in blue up to code 13 and its black 500 times too bright: the
+    # dark greys went out with blue far under red and green (tone ΔE2000 1.05 at code 20
+    # on BT.1886, 0.69 at 16 on gamma 2.2, read noise-free)
+    display = SimulatedDisplay("woled")
+    XYZ = display.XYZ_cd_m2(CHARACTERISATION_RGB)
+    model = fit_display_model(CHARACTERISATION_RGB, XYZ, method=CURVE_MODEL)
+    grey = np.ptp(CHARACTERISATION_RGB, axis=1) == 0.0
+    greys = (CHARACTERISATION_RGB[grey], XYZ[grey])
+    target = parse_target("0.3127,0.3290", "native", tone, 1.0)
+    resolved = resolve_target(grey_corrected(model, *greys), target, black_XYZ_cd_m2=XYZ[1])
+    refinement = refine(
+        model,
+        resolved,
+        measure=lambda v, curves, _: display.XYZ_cd_m2(sample_curves(curves, v)),
+        accuracy_dE=0.5,
+        budget=31,
+        start_greys=greys,
+    )
+    codes = sample_curves(refinement.curves, np.arange(1, 40) / 255)
+    lit = codes.max(axis=1) > 0.0
+    spread = np.ptp(codes[lit], axis=1) / codes[lit].max(axis=1)
+    assert np.max(spread) < 0.16  # near-neutral code values (0.17-0.24 before)
+    tone_dE = np.array(score_calibration("woled", refinement.curves, tone=tone).tone_delta_E)
+    assert np.max(tone_dE[:40]) < 0.66  # (0.69 and 1.05 before; 0.44 and 0.63 now)
