@@ -67,6 +67,10 @@ SECTION = "## Calibration (dispcal)"
 DOC = ROOT / "docs" / "benchmarks.md"
 CHART = ROOT / "docs" / "calibration_benchmark.png"
 TRISTIM_TIMEOUT_S = 900.0
+#: The white ArgyllCMS's fake display scales its fake.icc to (``dispcal -dfake``), cd/m²:
+#: tristim's runs see the simulated display scaled to it too (``--sim-luminance``), so
+#: both tools calibrate the same absolute display.
+FAKE_WHITE_CD_M2 = 120.4
 
 
 def _calib_env() -> dict[str, str]:
@@ -95,17 +99,28 @@ def _row(preset: str, tone: str, tool: str, quality: str, score: CalibrationScor
 
 
 def run_tristim(
-    preset: str, tone: str, work: Path, seed: int, noise: str = "default", *more: str
+    preset: str,
+    tone: str,
+    work: Path,
+    seed: int,
+    noise: str = "default",
+    luminance: float | None = FAKE_WHITE_CD_M2,
+    *more: str,
 ) -> dict[str, object]:
     """Run ``calib calibrate`` on the simulator (its meter noise by ``seed``); score the .cal.
 
-    ``noise`` is ``--sim-noise``; ``more`` further options (e.g. ``--black-hue``)."""
+    ``noise`` is ``--sim-noise``; ``luminance`` ``--sim-luminance`` (the simulated display
+    scaled to that white, None: the preset's own), on which the .cal is scored too;
+    ``more`` further options (e.g. ``--black-hue``)."""
+    from drivers.sim.display import with_white_luminance
+
     work.mkdir(parents=True, exist_ok=True)
     profile = work / f"{preset}.icc"
+    scaled = [] if luminance is None else ["--sim-luminance", f"{luminance:g}"]
     command = [
         sys.executable, "-m", "calib", "calibrate", "--white", WHITE_ARG, "--tone", tone,
         "--display", preset, "--seed", str(seed), "-o", str(profile), "--json",
-        "--sim-noise", noise, *more,
+        "--sim-noise", noise, *scaled, *more,
     ]  # fmt: skip
     start = time.perf_counter()
     result = subprocess.run(
@@ -118,11 +133,13 @@ def run_tristim(
     readings = int(phases["characterisation"]) + int(phases["refinement"])
     latency_readings = int(phases.get("latency", 0))  # the settle-time measurement first
     profile_readings = int(report.get("readings", {}).get("profile", 0))
-    score = score_cal_file(preset, profile.with_suffix(".cal"), D65_XY, tone)
+    display = preset if luminance is None else with_white_luminance(preset, luminance)
+    score = score_cal_file(display, profile.with_suffix(".cal"), D65_XY, tone)
     return _row(preset, tone, "tristim", f"s{seed}", score, readings=readings,
                 profile_readings=profile_readings, latency_readings=latency_readings,
                 phases=phases, seconds=round(seconds, 1), noise=noise,
-                options=" ".join(more), met=report["calibration"].get("met"))  # fmt: skip
+                sim_luminance=luminance, options=" ".join(more),
+                met=report["calibration"].get("met"))  # fmt: skip
 
 
 def run_argyll(
@@ -150,7 +167,8 @@ def _jobs(args: argparse.Namespace, work: Path, fakes: dict[str, Path]) -> list[
                 for seed in args.seeds:
                     name = f"tristim-{preset}-{tone.replace(':', '')}-{noise}-s{seed}"
                     where = work / name.replace(",", "_")
-                    jobs.append((run_tristim, preset, tone, where, seed, noise, *args.calib_args))
+                    jobs.append((run_tristim, preset, tone, where, seed, noise,
+                                 args.sim_luminance, *args.calib_args))  # fmt: skip
     return jobs
 
 
@@ -201,6 +219,9 @@ def collect(args: argparse.Namespace, work: Path) -> list[dict]:
 def _variant(row: dict) -> str:
     """Return what a tristim row ran with beyond the defaults ("" for the defaults)."""
     parts = [row.get("options", "")]
+    luminance = row.get("sim_luminance")
+    if luminance != FAKE_WHITE_CD_M2:
+        parts.insert(0, "the preset's luminance" if luminance is None else f"{luminance:g} cd/m²")
     if row.get("noise", "default") != "default":
         parts.insert(0, f"noise {row['noise']}")
     return ", ".join(p for p in parts if p)
@@ -327,7 +348,14 @@ its automatic default. tristim runs `calib calibrate --white 0.3127,0.3290 --ton
 --display PRESET -o P.icc --json` on its own simulator (meter noise included) and writes
 `P.cal`, with `--seed 0`, `1`, … (one row each); its calibration readings are
 `readings.characterisation + readings.refinement` from `--json`, the profile measured
-afterwards is shown separately.
+afterwards is shown separately. tristim runs with `--sim-luminance 120.4` (since the
+run of 2026-12-22 at 3c3702e; `bench/calibration_compare.py --sim-luminance native` leaves
+it out): the simulated display's light output, black included, scaled so that its white is
+the fake display's 120.4 cd/m², so both tools calibrate the same absolute display (the
+same black in cd/m², the same absolute noise with `--sim-noise argyll-fake`, the same
+automatic black hue: dispcal's `-k` rule and tristim's `--black-hue auto` read the black
+in cd/m²); its `.cal` is scored on that scaled display (relative colorimetry: the same
+figures as on the unscaled one but for the black's share of noise and hue).
 
 The two tools do not see equally noisy readings. dispcal's fake display adds uniform noise
 of ±0.02 X, ±0.01 Y, ±0.04 Z cd/m² at a 120.4 cd/m² white (about 0.01 % of white, and
@@ -568,6 +596,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "[default]",
     )  # fmt: skip
     parser.add_argument(
+        "--sim-luminance", default=f"{FAKE_WHITE_CD_M2:g}", metavar="CD_M2|native",
+        help="tristim's simulated display scaled to this white (calib calibrate "
+        "--sim-luminance), as dispcal's fake display is; native: the preset's own "
+        "[%(default)s]",
+    )  # fmt: skip
+    parser.add_argument(
+        "--json-suffix", default="", help='appended to the raw file\'s name, e.g. "-noise"'
+    )
+    parser.add_argument(
         "--calib-args", default="", help='further calib calibrate options, e.g. "--black-hue 0.3"'
     )
     parser.add_argument(
@@ -585,6 +622,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args.tones = [t for t in args.tones.split(",") if t]
     args.seeds = [int(x) for x in args.seeds.split(",") if x]
     args.sim_noise = args.sim_noise or ["default"]
+    try:
+        args.sim_luminance = None if args.sim_luminance == "native" else float(args.sim_luminance)
+    except ValueError:
+        parser.error(f"--sim-luminance {args.sim_luminance}: give cd/m² or native")
     args.calib_args = shlex.split(args.calib_args)
     return args
 
@@ -616,7 +657,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.no_docs:
         return 0
     out = args.out_root.resolve()
-    json_path = out / "bench" / "results" / f"calibration_compare-{dt.date.today()}.json"
+    name = f"calibration_compare-{dt.date.today()}{args.json_suffix}.json"
+    json_path = out / "bench" / "results" / name
     if args.from_json and args.from_json.resolve().is_relative_to(out):
         json_path = args.from_json.resolve()  # the figures shown are that file's
     args.json_rel = json_path.relative_to(out).as_posix()
