@@ -53,7 +53,6 @@ from fake_display import (  # noqa: E402
 )
 from unseen_displays import DISPLAYS  # noqa: E402
 
-from drivers.sim.display import with_white_luminance  # noqa: E402
 from drivers.sim.presets import DISPLAY_PRESETS  # noqa: E402
 from drivers.sim.serve import start_simulation  # noqa: E402
 
@@ -80,7 +79,9 @@ def _env() -> dict[str, str]:
     return env
 
 
-def run_tristim(name: str, tone: str, seed: int, work: Path, meter: str, own: bool) -> dict:
+def run_tristim(
+    name: str, tone: str, seed: int, work: Path, meter: str, own: bool, bit_depth: int = 8
+) -> dict:
     """Calibrate the served display ``name`` through Resolve and ``meter``; score the .cal."""
     work.mkdir(parents=True, exist_ok=True)
     port = _free_port()
@@ -89,7 +90,7 @@ def run_tristim(name: str, tone: str, seed: int, work: Path, meter: str, own: bo
     start = time.perf_counter()
     with start_simulation(
         meter, display=name, seed=seed, speed=SPEED, generator="resolve",
-        connect=f"{LOOPBACK}:{port}", **options,
+        connect=f"{LOOPBACK}:{port}", bit_depth=bit_depth, **options,
     ) as served:  # fmt: skip
         command = [
             sys.executable, "-m", "calib", "calibrate", "--white", WHITE_ARG, "--tone", tone,
@@ -109,7 +110,8 @@ def run_tristim(name: str, tone: str, seed: int, work: Path, meter: str, own: bo
     score = score_cal_file(display, profile.with_suffix(".cal"), D65_XY, tone)
     return {
         "display": name, "tone": tone, "tool": "tristim", "seed": seed,
-        "display_as": "own" if own else "120.4 cd/m², argyll-fake noise",
+        "display_as": ("own" if own else "120.4 cd/m², argyll-fake noise")
+        + f", {bit_depth}-bit panel",
         "readings_at_meter": readings_at_meter, "phases": phases,
         "readings_profile": int(report.get("readings", {}).get("profile", 0)),
         "seconds": round(time.perf_counter() - start, 1), "score": score.to_dict(),
@@ -149,13 +151,12 @@ def table(rows: list[dict]) -> str:
         for kind in sorted({r["display_as"] for r in cell if r["tool"] == "tristim"}):
             runs = [r for r in cell if r["tool"] == "tristim" and r["display_as"] == kind]
             within = sum(r["score"][f] <= qm[f] + 0.05 for r in runs for f in FIGURES)
-            figures = [
-                f"{_range([r['score'][f] for r in runs])} / {qm[f]:.2f}" for f in FIGURES
-            ]
+            figures = [f"{_range([r['score'][f] for r in runs])} / {qm[f]:.2f}" for f in FIGURES]
             readings = _range([float(r["readings_at_meter"]) for r in runs]).replace(".00", "")
             lines.append(
                 f"| {display} | {tone} | {kind} | {len(runs)} | {readings} / "
-                f"{ql['readings_at_meter']} | " + " | ".join(figures)
+                f"{ql['readings_at_meter']} | "
+                + " | ".join(figures)
                 + f" | {within} of {len(runs) * len(FIGURES)} |"
             )
     return "\n".join(lines)
@@ -167,11 +168,25 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--tones", default=",".join(TONES))
     parser.add_argument("--seeds", default="0,1")
     parser.add_argument("--meter", default="cr", choices=("cr", "k10", "specbos"))
-    parser.add_argument("--own-display", action="store_true",
-                        help="also run tristim on the display's own luminance and meter noise")  # fmt: skip
+    parser.add_argument(
+        "--own-display",
+        action="store_true",
+        help="also run tristim on the display's own luminance and meter noise",
+    )
     parser.add_argument("--jobs", type=int, default=2, help="dispcal / colprof runs at once")
     parser.add_argument("--work", type=Path, default=Path("/tmp/tristim-calibration-unseen"))
     parser.add_argument("--out", type=Path, default=None, help="raw rows as JSON")
+    parser.add_argument(
+        "--bit-depths",
+        default="8",
+        help="served panel depths to run tristim on (the link is 10-bit)",
+    )
+    parser.add_argument(
+        "--dispcal-from",
+        type=Path,
+        default=None,
+        help="reuse the dispcal rows of an earlier --out (they do not depend on tristim)",
+    )
     args = parser.parse_args(argv)
     names = [n for n in args.displays.split(",") if n]
     tones = [t for t in args.tones.split(",") if t]
@@ -181,26 +196,35 @@ def main(argv: list[str] | None = None) -> None:
     start = time.perf_counter()
     rows: list[dict] = []
     shim_library(DEFAULT_CACHE)
+    bit_depths = [int(b) for b in args.bit_depths.split(",") if b]
     with ThreadPoolExecutor(args.jobs) as pool:
-        fakes = dict(zip(names, pool.map(make_fake_icc, names), strict=True))
-        print(f"fake.icc ready ({time.perf_counter() - start:.0f} s)", file=sys.stderr)
-        argyll = [
-            pool.submit(run_argyll, n, t, q, fakes[n], args.work / f"{n}-{t[:5]}-q{q}")
-            for n in names for t in tones for q in ("l", "m")
-        ]  # fmt: skip
+        argyll = []
+        if args.dispcal_from is not None:
+            rows += [
+                r for r in json.loads(args.dispcal_from.read_text())["rows"]
+                if r["tool"].startswith("dispcal") and r["display"] in names and r["tone"] in tones
+            ]  # fmt: skip
+        else:
+            fakes = dict(zip(names, pool.map(make_fake_icc, names), strict=True))
+            print(f"fake.icc ready ({time.perf_counter() - start:.0f} s)", file=sys.stderr)
+            argyll = [
+                pool.submit(run_argyll, n, t, q, fakes[n], args.work / f"{n}-{t[:5]}-q{q}")
+                for n in names for t in tones for q in ("l", "m")
+            ]  # fmt: skip
         for name in names:  # one served display at a time, beside the dispcal runs
             for tone in tones:
-                for own in ([False, True] if args.own_display else [False]):
-                    for seed in seeds:
-                        where = args.work / f"t-{name}-{tone[:5]}-{int(own)}-s{seed}"
-                        try:
-                            row = run_tristim(name, tone, seed, where, args.meter, own)
-                        except (RuntimeError, subprocess.SubprocessError, ValueError) as error:
-                            print(f"tristim {name} {tone} s{seed}: {error}", file=sys.stderr)
-                            continue
-                        rows.append(row)
-                        elapsed = time.perf_counter() - start
-                        print(f"{name} {tone} s{seed}: {row['readings_at_meter']} readings, "
+                runs = [(own, bits) for own in ([False, True] if args.own_display else [False])
+                        for bits in bit_depths]  # fmt: skip
+                for (own, bits), seed in ((run, seed) for run in runs for seed in seeds):
+                    where = args.work / f"t-{name}-{tone[:5]}-{int(own)}-{bits}-s{seed}"
+                    try:
+                        row = run_tristim(name, tone, seed, where, args.meter, own, bits)
+                    except (RuntimeError, subprocess.SubprocessError, ValueError) as error:
+                        print(f"tristim {name} {tone} s{seed}: {error}", file=sys.stderr)
+                        continue
+                    rows.append(row)
+                    elapsed = time.perf_counter() - start
+                    print(f"{name} {tone} s{seed}: {row['readings_at_meter']} readings, "
                               f"{row['seconds']} s ({elapsed:.0f} s)", file=sys.stderr)  # fmt: skip
         for future in argyll:
             rows.append(future.result())

@@ -82,6 +82,14 @@ def command() -> None:
     show_default=True,
     help="Patch area, percent of the screen.",
 )
+@click.option(
+    "--bit-depth",
+    type=click.Choice(["auto", "8", "10"]),
+    default="auto",
+    show_default=True,
+    help="The simulated panel's bit depth, code values rounded to it: auto is 10 with "
+    "--generator (a TV fed a 10-bit signal), 8 without.",
+)
 @click.option("--fault", "faults", multiple=True, metavar="SPEC", help=_FAULT_HELP)
 @click.option(
     "--generator",
@@ -145,6 +153,7 @@ def serve(
     speed: float,
     patch: tuple[float, ...],
     window_percent: float,
+    bit_depth: str,
     faults: tuple[str, ...],
     generator: str | None,
     connect: str | None,
@@ -184,6 +193,7 @@ def serve(
                 faults=parsed,
                 patch=patch,
                 window_percent=window_percent,
+                bit_depth=(10 if generator else 8) if bit_depth == "auto" else int(bit_depth),
                 generator=generator,
                 connect=connect,
                 listen=listen,

@@ -200,6 +200,7 @@ def start_simulation(
     clock: Clock | None = None,
     noise: str = "default",
     white_cd_m2: float | None = None,
+    bit_depth: int = 8,
 ) -> ServedSimulation:
     """Build a simulated display and meter and serve the meter on a new pty.
 
@@ -248,6 +249,9 @@ def start_simulation(
     white_cd_m2
         The display's full-field white, cd/m² (:func:`drivers.sim.display.with_white_luminance`;
         ``None``: the preset's).
+    bit_depth
+        The panel's bit depth: code values are quantised to it (a 10-bit link's patches
+        reach an 8-bit panel rounded to 8 bits).
 
     Raises
     ------
@@ -264,7 +268,11 @@ def start_simulation(
     if clock is None:
         clock = SimulatedClock() if generator is None else ScaledClock(speed)
     sim_display = shared_display(
-        preset, clock=clock, pipeline_delay_s=pipeline_delay_s, response_time_s=response_time_s
+        preset,
+        bit_depth=bit_depth,
+        clock=clock,
+        pipeline_delay_s=pipeline_delay_s,
+        response_time_s=response_time_s,
     )
     colorimeter, in_process = _meter_and_generator(
         sim_display, seed, patch, window_percent, meter_noise

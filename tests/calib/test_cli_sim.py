@@ -136,3 +136,21 @@ def test_a_bad_noise_is_a_one_line_error() -> None:
     assert result.returncode == 1
     (line,) = result.stderr.strip().splitlines()
     assert "meter noise 'loud'" in line
+
+
+def test_the_served_panel_rounds_a_10_bit_patch_to_its_own_depth() -> None:
+    from drivers.sim.serve import start_simulation
+
+    codes = [(512 / 1023,) * 3, (513 / 1023,) * 3]
+    Y = {}
+    for bits in (8, 10):
+        with start_simulation("k10", bit_depth=bits, speed=500.0) as served:
+            assert served.display.bit_depth == bits
+            Y[bits] = [served.display.XYZ_cd_m2(RGB)[1] for RGB in codes]
+    assert Y[8][0] == Y[8][1]  # one 8-bit code
+    assert Y[10][1] > Y[10][0] * 1.002  # two 10-bit codes
+
+
+def test_help_says_the_panel_is_10_bit_behind_a_generator() -> None:
+    result = run_calib("sim", "serve", "--help")
+    assert "--bit-depth" in result.stdout and "10 with --generator" in result.stdout
