@@ -52,10 +52,18 @@ SCREEN_STANDARD_ERRORS = 3.0
 #: ... and by more than this much ΔE2000. Its held-out errors on every patch would be
 #: larger (held-out means exceed self-fit means on the 34 charts of
 #: ``bench/unseen_displays.py`` and ``bench/profile_time.py`` but for 0.017 at most), so
-#: it could not be chosen: on those charts 136 of 272 candidates are ruled out by their
-#: self-fit and 12 more after 1-4 of their 5 folds (34 fold fits not made), none the
-#: one-standard-error rule would have kept, and every choice is the same.
+#: it could not be chosen. On the 18 of those charts with 50 or more scored patches, 76
+#: of 144 candidates are ruled out by their self-fit and 6 more after 1-3 of their 5
+#: folds (18 fold fits not made); with the folds of seeds 0, 1, 2 and 3 every choice,
+#: reason and held-out error of the 34 charts is the same as without the screen.
 SCREEN_FLOOR_DE = 0.02
+#: ... on at least this many patches: fewer cannot tell a standard error. With the first
+#: fold's 3 or 8 patches of ``woled2``'s 24- and 50-patch charts (seeds 2 and 1) the
+#: folds of ``lut-para`` stopped at +0.27 ± 0.008 and +0.13 ± 0.033, where on every
+#: patch it was the choice (the best, and not measurably worse). So a chart with fewer
+#: scored patches is not screened at all, and a candidate's folds stop no sooner than
+#: when this many of its patches are held out.
+SCREEN_MIN_PATCHES = 50
 
 #: With fewer patches than this to score (besides white, black and the primaries), the
 #: cross-validated errors cannot rank the models: on a 16-patch targen chart of ``ips``
@@ -242,12 +250,13 @@ def _measurably_worse(
     """Return a :class:`RuledOut` if ``own`` errors are measurably worse than ``best``'s.
 
     Patch by patch on the same patches: the mean excess above both
-    :data:`SCREEN_STANDARD_ERRORS` standard errors and :data:`SCREEN_FLOOR_DE`. ``folds``
-    says what ``own`` is: 0 the self-fit errors, k the held-out errors of k folds.
+    :data:`SCREEN_STANDARD_ERRORS` standard errors and :data:`SCREEN_FLOOR_DE`, on at least
+    :data:`SCREEN_MIN_PATCHES` patches. ``folds`` says what ``own`` is: 0 the self-fit
+    errors, k the held-out errors of k folds.
     """
     excess = own - best
     finite = np.isfinite(excess)
-    if np.sum(finite) < 2:
+    if np.sum(finite) < SCREEN_MIN_PATCHES:
         return None
     excess = excess[finite]
     mean = float(excess.mean())
@@ -435,8 +444,9 @@ def select_model(
     With ``screen``, the most complex candidate is cross-validated first and each
     simpler one is fitted to every patch before its folds: one whose self-fit errors are
     already measurably worse than the best held-out errors so far (:func:`_ruled_out`) is
-    ruled out without its folds (``ModelChoice.ruled_out``). Not on charts too small to
-    cross-validate (:data:`MIN_SCORED_PATCHES`), where every candidate is scored.
+    ruled out without its folds, and one whose held-out errors on its folds so far are,
+    without its other folds (``ModelChoice.ruled_out``). Not on charts with fewer than
+    :data:`SCREEN_MIN_PATCHES` scored patches, where every candidate is cross-validated.
     """
     RGB = np.asarray(RGB, dtype=float)
     XYZ_cd_m2 = np.asarray(XYZ_cd_m2, dtype=float)
@@ -448,7 +458,7 @@ def select_model(
     fit_warnings: dict[str, tuple[warnings.WarningMessage, ...]] = {}
     ruled_out: dict[str, RuledOut] = {}
     scored = int(np.sum(~anchor_mask(RGB)))
-    screen = screen and scored >= MIN_SCORED_PATCHES
+    screen = screen and scored >= max(MIN_SCORED_PATCHES, SCREEN_MIN_PATCHES)
     white = reference_white(RGB, XYZ_cd_m2) if white_XYZ_cd_m2 is None else white_XYZ_cd_m2
     with remembered_fits():  # the lut's base is matrix-shaper's fit where the channels add
         for name in reversed(names) if screen else names:

@@ -16,7 +16,12 @@ import pytest
 
 from calib.fit import fit_readings
 from calib.report import _display_lines, format_display_report
-from calib.verify import SCREEN_STANDARD_ERRORS, _cross_validated, select_model
+from calib.verify import (
+    SCREEN_MIN_PATCHES,
+    SCREEN_STANDARD_ERRORS,
+    _cross_validated,
+    select_model,
+)
 from drivers.sim import SimulatedDisplay
 from profiles.argyll import write_ti3
 from tests.helpers import run_calib_in_process
@@ -75,14 +80,15 @@ def test_an_additive_display_keeps_its_matrix_model_through_the_screen(rng):
     assert set(screened.ruled_out) <= {"matrix-gamma"}
 
 
-def test_a_chart_too_small_to_cross_validate_is_not_screened(rng):
-    RGB = chart(rng, 16)  # 5 patches scored
-    XYZ = measured("woled", RGB, rng)
-    screened = select_model(
-        RGB, XYZ, candidates=("matrix-gog-shared", "matrix-gog", "lut"), screen=True
-    )
-    assert screened.ruled_out == {}
-    assert screened.reason.startswith("only 5 patches")
+def test_a_small_chart_is_not_screened(rng):
+    for count in (16, 11 + SCREEN_MIN_PATCHES - 1):  # 5 and 49 patches scored
+        RGB = chart(rng, count)
+        XYZ = measured("woled", RGB, rng)
+        full, screened = both(RGB, XYZ)
+        assert screened.ruled_out == {}
+        assert screened.method == full.method and screened.reason == full.reason
+        assert list(screened.candidates) == list(full.candidates) == list(CANDIDATES)
+    assert screened.reason.startswith("lowest") or "not measurably worse" in screened.reason
 
 
 def test_the_folds_stop_once_measurably_worse_than_the_best(rng):
@@ -94,13 +100,14 @@ def test_the_folds_stop_once_measurably_worse_than_the_best(rng):
     same = _cross_validated(RGB, XYZ, "matrix-gog", 5, 0, None, against=("it", plain.heldout))
     assert same.ruled_out is None
     np.testing.assert_array_equal(same.heldout, plain.heldout)
-    # against errors far lower: out after the first fold, on that fold's patches only
+    # against errors far lower: out once SCREEN_MIN_PATCHES are held out (the first
+    # fold's 28 of the 139 scored patches are too few), on those folds' patches only
     better = np.full_like(plain.heldout, 0.1)
     out = _cross_validated(RGB, XYZ, "matrix-gog", 5, 0, None, against=("oracle", better))
     assert out.ruled_out is not None
-    assert out.ruled_out.folds == 1 and out.ruled_out.against == "oracle"
+    assert out.ruled_out.folds == 2 and out.ruled_out.against == "oracle"
     first = np.isfinite(out.heldout)
-    assert out.ruled_out.patches == int(first.sum()) == len(range(0, 139, 5))
+    assert out.ruled_out.patches == int(first.sum()) == 56 >= SCREEN_MIN_PATCHES
     np.testing.assert_array_equal(out.heldout[first], plain.heldout[first])
     assert out.ruled_out.mean == pytest.approx(plain.heldout[first].mean())
     assert out.ruled_out.excess == pytest.approx(plain.heldout[first].mean() - 0.1)
@@ -170,7 +177,7 @@ def test_a_candidate_ruled_out_after_its_folds_is_reported_so(rng):
 
 
 def test_calib_profile_screens_and_all_candidates_does_not(rng, tmp_path: Path):
-    RGB = chart(rng, 60)
+    RGB = chart(rng, 80)
     write_ti3(tmp_path / "w.ti3", RGB, measured("woled", RGB, rng), description="woled")
     reports = {}
     for label, extra in (("screened", ()), ("all", ("--all-candidates",))):
