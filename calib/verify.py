@@ -54,7 +54,7 @@ SCREEN_STANDARD_ERRORS = 3.0
 #: ``bench/unseen_displays.py`` and ``bench/profile_time.py`` but for 0.017 at most), so
 #: it could not be chosen. On the 18 of those charts with 50 or more scored patches, 76
 #: of 144 candidates are ruled out by their self-fit and 6 more after 1-3 of their 5
-#: folds (18 fold fits not made); with the folds of seeds 0, 1, 2 and 3 every choice,
+#: folds (18 fold fits not made); with the folds of seeds 0 to 6 every choice,
 #: reason and held-out error of the 34 charts is the same as without the screen.
 SCREEN_FLOOR_DE = 0.02
 #: ... on at least this many patches: fewer cannot tell a standard error. With the first
