@@ -189,6 +189,8 @@ def _hued_black(
     """
     from calib.colorimetry import xy_from_XYZ
 
+    if not black[1] > 0.0:  # a black read as nothing (under the meter's noise) has no hue
+        return black, None
     native_xy = xy_from_XYZ(black)
     xy = native_xy + share * (np.asarray(white_xy, dtype=np.float64) - native_xy)
     direction = white_direction(xy)

@@ -128,3 +128,25 @@ def test_the_black_is_raised_no_further_than_twice_dispcals_least() -> None:
     kept = resolve_target(model, target, black_XYZ_cd_m2=dark)
     assert kept.native_black and kept.black_cd_m2 == pytest.approx(dark[1])
     assert any("cannot be moved" in note for note in kept.notes)
+
+
+def test_a_black_read_as_nothing_keeps_its_place_without_a_warning() -> None:
+    import warnings
+
+    from calib.calibration.curves import resolve_target
+    from calib.calibration.run import CHARACTERISATION_RGB, CURVE_MODEL
+    from calib.model import fit_display_model
+    from drivers.sim.display import SimulatedDisplay
+
+    # an OLED's black under the meter's noise reads 0 (negative readings are clipped):
+    # it has no chromaticity to move, so the display's own black stays (it divided by 0)
+    display = SimulatedDisplay("woled")
+    XYZ = display.XYZ_cd_m2(CHARACTERISATION_RGB)
+    model = fit_display_model(CHARACTERISATION_RGB, XYZ, method=CURVE_MODEL)
+    target = parse_target("0.3127,0.3290", "native", "gamma:2.2", 1.0, AUTO_BLACK_HUE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        resolved = resolve_target(model, target, black_XYZ_cd_m2=np.zeros(3))
+    assert resolved.native_black
+    assert resolved.black_XYZ_cd_m2 == (0.0, 0.0, 0.0)
+    assert any("cannot be moved" in note for note in resolved.notes)
