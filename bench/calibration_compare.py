@@ -112,7 +112,7 @@ def run_tristim(
     ``noise`` is ``--sim-noise``; ``luminance`` ``--sim-luminance`` (the simulated display
     scaled to that white, None: the preset's own), on which the .cal is scored too;
     ``more`` further options (e.g. ``--black-hue``)."""
-    from drivers.sim.display import with_white_luminance
+    from drivers.sim.presets import with_white_luminance
 
     work.mkdir(parents=True, exist_ok=True)
     profile = work / f"{preset}.icc"

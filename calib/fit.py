@@ -63,8 +63,7 @@ def fit_readings(
     are those of the profile as encoded; ``vcgt`` (a
     :class:`~profiles.icc.vcgt.VideoCardGamma`, e.g. from :func:`calibration_vcgt`)
     is the calibration the readings were taken through, embedded as its ``vcgt`` tag.
-    With ``screen``, ``auto`` rules out candidates by their self-fit before their folds
-    (:func:`~calib.verify.select_model`); the report lists them as ruled out.
+    With ``screen``, ``auto`` screens its candidates (:func:`~calib.verify.select_model`).
 
     Raises
     ------

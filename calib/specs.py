@@ -65,7 +65,7 @@ class DeviceSpec:
     readings (the hidden ``--sim-stop-after`` option the resume tests use). ``sim_noise``
     is the simulated meter's noise (``--sim-noise``, :func:`drivers.sim.presets.parse_meter_noise`);
     ``sim_luminance_cd_m2`` the simulated display's full-field white (``--sim-luminance``,
-    :func:`drivers.sim.display.with_white_luminance`; ``None`` keeps the preset's).
+    :func:`drivers.sim.presets.with_white_luminance`; ``None`` keeps the preset's).
     """
 
     meter: str = "sim"

@@ -20,11 +20,21 @@ from calib.model.base import DisplayModel, XYZPredictor
 from calib.model.checks import is_additive, worst_mixing_error
 from calib.model.matrix import remembered_fits
 from calib.model.readings import reference_white
+from calib.screening import (
+    SCREEN_FLOOR_DE,
+    SCREEN_MIN_PATCHES,
+    SCREEN_STANDARD_ERRORS,
+    RuledOut,
+    measurably_worse,
+)
 
 if TYPE_CHECKING:
     from profiles.icc.profile import ICCProfile
 
 __all__ = [
+    "SCREEN_FLOOR_DE",
+    "SCREEN_MIN_PATCHES",
+    "SCREEN_STANDARD_ERRORS",
     "ModelChoice",
     "ProfileAsModel",
     "RuledOut",
@@ -42,28 +52,6 @@ __all__ = [
 AUTO_STANDARD_ERRORS = 1.0
 #: ... and by more than this much ΔE2000, a difference nobody sees.
 AUTO_FLOOR_DE = 0.01
-
-#: ``select_model(screen=True)`` rules a candidate out without cross-validating it when
-#: its self-fit errors (on the patches cross-validation scores) already exceed the best
-#: held-out errors so far by more than this many standard errors of the paired per-patch
-#: difference, and between its folds when its held-out errors on the folds done so far
-#: exceed the best's on the same patches by as much ...
-SCREEN_STANDARD_ERRORS = 3.0
-#: ... and by more than this much ΔE2000. Its held-out errors on every patch would be
-#: larger (held-out means exceed self-fit means on the 34 charts of
-#: ``bench/unseen_displays.py`` and ``bench/profile_time.py`` but for 0.017 at most), so
-#: it could not be chosen. On the 18 of those charts with 50 or more scored patches, 76
-#: of 144 candidates are ruled out by their self-fit and 6 more after 1-3 of their 5
-#: folds (18 fold fits not made); with the folds of seeds 0 to 6 every choice,
-#: reason and held-out error of the 34 charts is the same as without the screen.
-SCREEN_FLOOR_DE = 0.02
-#: ... on at least this many patches: fewer cannot tell a standard error. With the first
-#: fold's 3 or 8 patches of ``woled2``'s 24- and 50-patch charts (seeds 2 and 1) the
-#: folds of ``lut-para`` stopped at +0.27 ± 0.008 and +0.13 ± 0.033, where on every
-#: patch it was the choice (the best, and not measurably worse). So a chart with fewer
-#: scored patches is not screened at all, and a candidate's folds stop no sooner than
-#: when this many of its patches are held out.
-SCREEN_MIN_PATCHES = 50
 
 #: With fewer patches than this to score (besides white, black and the primaries), the
 #: cross-validated errors cannot rank the models: on a 16-patch targen chart of ``ips``
@@ -194,7 +182,7 @@ def _cross_validated(
     for fold in range(folds):
         if against is not None and fold > 0:  # the folds so far against the best's errors
             done = np.concatenate([order[k::folds] for k in range(fold)])
-            out = _measurably_worse(delta_E[done], compared[done], against[0], fold)
+            out = measurably_worse(delta_E[done], compared[done], against[0], fold)
             if out is not None:
                 return _CrossValidation(delta_E[scored], full_fit, caught, out)
         held = order[fold::folds]
@@ -241,29 +229,7 @@ def _ruled_out(
     own = model_delta_E(fitted, RGB[scored], XYZ_cd_m2[scored], white)
     if not np.all(np.isfinite(own)):
         return None
-    return _measurably_worse(own, best_heldout, best, 0)
-
-
-def _measurably_worse(
-    own: NDArray[np.float64], best: NDArray[np.float64], best_name: str, folds: int
-) -> RuledOut | None:
-    """Return a :class:`RuledOut` if ``own`` errors are measurably worse than ``best``'s.
-
-    Patch by patch on the same patches: the mean excess above both
-    :data:`SCREEN_STANDARD_ERRORS` standard errors and :data:`SCREEN_FLOOR_DE`, on at least
-    :data:`SCREEN_MIN_PATCHES` patches. ``folds`` says what ``own`` is: 0 the self-fit
-    errors, k the held-out errors of k folds.
-    """
-    excess = own - best
-    finite = np.isfinite(excess)
-    if np.sum(finite) < SCREEN_MIN_PATCHES:
-        return None
-    excess = excess[finite]
-    mean = float(excess.mean())
-    se = float(excess.std(ddof=1) / np.sqrt(len(excess)))
-    if mean <= max(SCREEN_STANDARD_ERRORS * se, SCREEN_FLOOR_DE):
-        return None
-    return RuledOut(float(np.mean(own[finite])), mean, se, best_name, folds, int(finite.sum()))
+    return measurably_worse(own, best_heldout, best, 0)
 
 
 class ProfileAsModel:
@@ -301,34 +267,6 @@ class ProfileAsModel:
     def white_XYZ_cd_m2(self) -> NDArray[np.float64]:
         """Get the profile's white (RGB = 1), cd/m²."""
         return self.XYZ_cd_m2(np.ones(3))
-
-
-@dataclass(frozen=True)
-class RuledOut:
-    """A candidate ruled out before all its folds: by its self-fit, or after some folds."""
-
-    #: Its mean ΔE2000 on ``patches`` patches: its self-fit errors (``folds`` 0) or its
-    #: held-out errors on the ``folds`` folds it was cross-validated on.
-    mean: float
-    #: The mean and standard error of those errors less ``against``'s held-out errors,
-    #: patch by patch, ΔE2000.
-    excess: float
-    standard_error: float
-    #: The candidate with the lowest held-out mean when it was ruled out.
-    against: str
-    folds: int = 0
-    patches: int = 0
-
-    def to_json(self) -> dict[str, float | int | str]:
-        """Return the figures rounded as the report rounds them, and ``against``."""
-        return {
-            "mean": round(self.mean, 4),
-            "excess": round(self.excess, 4),
-            "standard_error": round(self.standard_error, 4),
-            "against": self.against,
-            "folds": self.folds,
-            "patches": self.patches,
-        }
 
 
 @dataclass(frozen=True)
@@ -388,6 +326,34 @@ def _one_curve_is_enough(
     return shared_wins, why
 
 
+def _few_patches_choice(
+    RGB: NDArray[np.float64],
+    XYZ_cd_m2: NDArray[np.float64],
+    names: tuple[str, ...],
+    white_XYZ_cd_m2: ArrayLike | None,
+    fits: dict[str, DisplayModel],
+) -> tuple[str, str]:
+    """Return the model ``auto`` takes without cross-validation, and why (see
+    :data:`MIN_SCORED_PATCHES`)."""
+    scored = int(np.sum(~anchor_mask(RGB)))
+    additive = is_additive(RGB, XYZ_cd_m2)
+    error = worst_mixing_error(RGB, XYZ_cd_m2)
+    fallback = "matrix-gog" if additive else "lut"
+    why = (
+        "which holds for most displays"
+        if additive or error is None
+        else f"as the mixes differ from the sum of their parts by up to {100 * error:.0f} %"
+    )
+    if additive and {"matrix-gog", "matrix-gog-shared"} <= set(names):
+        shared_wins, why = _one_curve_is_enough(RGB, XYZ_cd_m2, white_XYZ_cd_m2, fits)
+        fallback = "matrix-gog-shared" if shared_wins else "matrix-gog"
+    reason = (
+        f"only {scored} patches to cross-validate (fewer than {MIN_SCORED_PATCHES}): "
+        f"their errors cannot rank the models, so auto takes {fallback}, {why}"
+    )
+    return fallback, reason
+
+
 def simplest_not_worse(
     heldout: dict[str, NDArray[np.float64]], *, folds: int = 5
 ) -> tuple[str, str]:
@@ -437,9 +403,8 @@ def select_model(
 ) -> ModelChoice:
     """Cross-validate each candidate; choose the simplest one not measurably worse.
 
-    Every candidate is scored on the same held-out patches (the same folds), and
-    :func:`simplest_not_worse` compares them patch by patch. Candidates are tried
-    simplest first.
+    Every candidate is scored on the same held-out patches (the same folds), simplest
+    first, and :func:`simplest_not_worse` compares them patch by patch.
 
     With ``screen``, the most complex candidate is cross-validated first and each
     simpler one is fitted to every patch before its folds: one whose self-fit errors are
@@ -499,22 +464,8 @@ def select_model(
     heldout = {n: heldout[n] for n in names}
     ruled_out = {n: ruled_out[n] for n in tried if n in ruled_out}
     if scored < MIN_SCORED_PATCHES:
-        additive = is_additive(RGB, XYZ_cd_m2)
-        error = worst_mixing_error(RGB, XYZ_cd_m2)
-        fallback = "matrix-gog" if additive else "lut"
-        why = (
-            "which holds for most displays"
-            if additive or error is None
-            else f"as the mixes differ from the sum of their parts by up to {100 * error:.0f} %"
-        )
-        if additive and {"matrix-gog", "matrix-gog-shared"} <= set(names):
-            shared_wins, why = _one_curve_is_enough(RGB, XYZ_cd_m2, white_XYZ_cd_m2, fits)
-            fallback = "matrix-gog-shared" if shared_wins else "matrix-gog"
+        fallback, reason = _few_patches_choice(RGB, XYZ_cd_m2, names, white_XYZ_cd_m2, fits)
         if fallback in names:
-            reason = (
-                f"only {scored} patches to cross-validate (fewer than {MIN_SCORED_PATCHES}): "
-                f"their errors cannot rank the models, so auto takes {fallback}, {why}"
-            )
             return ModelChoice(fallback, stats, reason, heldout, fits, fit_warnings)
     chosen, reason = simplest_not_worse({n: heldout[n] for n in names}, folds=folds)
     if unavailable:

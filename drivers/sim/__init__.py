@@ -95,8 +95,7 @@ def make_simulation(
         ``none``, ``FRACTION[,FLOOR_CD_M2]``), scaled to this display's white where it is
         relative to it; ``None`` leaves the colorimeter's defaults.
     white_cd_m2
-        Full-field white luminance of the display, cd/m²: the preset's light output scaled
-        to it (:func:`~drivers.sim.display.with_white_luminance`); ``None`` keeps the preset's.
+        The display's full-field white, cd/m² (:func:`~drivers.sim.presets.with_white_luminance`).
     colorimeter_kwargs
         Further keyword arguments of :class:`SimulatedColorimeter` (noise, integration);
         they win over ``meter_noise``.
@@ -122,8 +121,9 @@ def make_simulation(
     """
     from drivers.clock import SimulatedClock
     from drivers.sim.colorimeter import SimulatedColorimeter
-    from drivers.sim.display import SimulatedDisplay, with_white_luminance
+    from drivers.sim.display import SimulatedDisplay
     from drivers.sim.generator import SimulatedPatternGenerator
+    from drivers.sim.presets import with_white_luminance
 
     if white_cd_m2 is not None:
         preset = with_white_luminance(preset, white_cd_m2)

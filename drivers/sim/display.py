@@ -49,32 +49,6 @@ def _resolve_preset(preset: str | DisplayPreset) -> DisplayPreset:
         ) from None
 
 
-def with_white_luminance(preset: str | DisplayPreset, white_cd_m2: float) -> DisplayPreset:
-    """Return ``preset`` with its light output scaled so full-field white reads ``white_cd_m2``.
-
-    Every luminance of the preset (the white sub-pixel or primaries, the black leak, the
-    BT.1886 black) scales by the same factor, so the display's shape, chromaticities and
-    contrast are unchanged: the same panel with its backlight turned up or down, as
-    ArgyllCMS's fake display scales its profile to 120.4 cd/m².
-
-    >>> round(with_white_luminance("ips", 120.4).white_luminance_cd_m2, 2)
-    120.25
-    """
-    import dataclasses
-
-    base = _resolve_preset(preset)
-    if not (math.isfinite(white_cd_m2) and white_cd_m2 > 0.0):
-        raise ValueError(f"the white luminance must be finite and > 0 cd/m², got {white_cd_m2}")
-    white_Y_cd_m2 = float(SimulatedDisplay(base).XYZ_cd_m2((1.0, 1.0, 1.0))[1])
-    factor = float(white_cd_m2) / white_Y_cd_m2
-    return dataclasses.replace(
-        base,
-        white_luminance_cd_m2=base.white_luminance_cd_m2 * factor,
-        black_luminance_cd_m2=base.black_luminance_cd_m2 * factor,
-        bt1886_black_cd_m2=base.bt1886_black_cd_m2 * factor,
-    )
-
-
 def _xyY_to_XYZ(xy: Sequence[float], Y: float) -> np.ndarray:
     return colour.xyY_to_XYZ(np.array([xy[0], xy[1], 1.0])) * Y
 

@@ -16,6 +16,7 @@ __all__ = [
     "DisplayPreset",
     "MeterNoise",
     "parse_meter_noise",
+    "with_white_luminance",
 ]
 
 TONE_CURVES: tuple[str, ...] = ("gog", "bt1886")
@@ -275,3 +276,33 @@ def parse_meter_noise(text: str) -> MeterNoise:
             "and >= 0 (cd/m²)"
         )
     return MeterNoise(values[0], values[1] if len(values) == 2 else MeterNoise.floor_cd_m2)
+
+
+def with_white_luminance(preset: str | DisplayPreset, white_cd_m2: float) -> DisplayPreset:
+    """Return ``preset`` with its light output scaled so full-field white reads ``white_cd_m2``.
+
+    Every luminance of the preset (the white sub-pixel or primaries, the black leak, the
+    BT.1886 black) scales by the same factor, so the display's shape, chromaticities and
+    contrast are unchanged: the same panel with its backlight turned up or down, as
+    ArgyllCMS's fake display scales its profile to 120.4 cd/m².
+
+    >>> round(with_white_luminance("ips", 120.4).white_luminance_cd_m2, 2)
+    120.25
+    """
+    import dataclasses
+
+    from drivers.sim.display import SimulatedDisplay
+
+    if isinstance(preset, str) and preset not in DISPLAY_PRESETS:
+        raise ValueError(f"unknown display preset {preset!r}; valid: {', '.join(DISPLAY_PRESETS)}")
+    base = DISPLAY_PRESETS[preset] if isinstance(preset, str) else preset
+    if not (math.isfinite(white_cd_m2) and white_cd_m2 > 0.0):
+        raise ValueError(f"the white luminance must be finite and > 0 cd/m², got {white_cd_m2}")
+    white_Y_cd_m2 = float(SimulatedDisplay(base).XYZ_cd_m2((1.0, 1.0, 1.0))[1])
+    factor = float(white_cd_m2) / white_Y_cd_m2
+    return dataclasses.replace(
+        base,
+        white_luminance_cd_m2=base.white_luminance_cd_m2 * factor,
+        black_luminance_cd_m2=base.black_luminance_cd_m2 * factor,
+        bt1886_black_cd_m2=base.bt1886_black_cd_m2 * factor,
+    )

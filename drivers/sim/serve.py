@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from drivers.sim.colorimeter import SimulatedColorimeter
     from drivers.sim.display import SimulatedDisplay
     from drivers.sim.generator import SimulatedPatternGenerator
-    from drivers.sim.presets import DisplayPreset, MeterNoise
+    from drivers.sim.presets import DisplayPreset
 
 __all__ = [
     "GENERATOR_ENDPOINTS",
@@ -45,6 +45,7 @@ __all__ = [
     "ServedSimulation",
     "make_wire",
     "serve",
+    "served_display",
     "shared_display",
     "start_simulation",
 ]
@@ -210,8 +211,8 @@ def start_simulation(
         ``"k10"``, ``"cr"`` or ``"specbos"``.
     display
         A key of :data:`drivers.sim.DISPLAY_PRESETS`.
-    seed
-        Seed of the meter's noise.
+    seed, noise
+        Seed and model of the meter's noise (:func:`drivers.sim.presets.parse_meter_noise`).
     speed
         Replies come ``speed`` times sooner than the real instrument's (and with a network
         generator, the display's clock runs ``speed`` times faster than the wall clock).
@@ -231,27 +232,16 @@ def start_simulation(
     listen
         ``HOST:PORT`` to listen on, for ``generator="pgenerator"`` (default 127.0.0.1:85;
         port 0 picks a free one).
-    pipeline_delay_s
-        Delay from a patch change to the panel starting to change, simulated s.
-    response_time_s
-        Panel response time constant, simulated s (``None``: the preset's).
+    pipeline_delay_s, response_time_s, white_cd_m2, bit_depth
+        The display's timing, white and panel depth (:func:`served_display`).
     drop_after
         The generator drops its connection after this many patches (then comes back).
-    resolution
-        The simulated PGenerator's screen, pixels.
-    discovery
-        ``HOST:PORT`` on which the simulated PGenerator answers UDP discovery.
+    resolution, discovery
+        The simulated PGenerator's screen (pixels), and the ``HOST:PORT`` on which it
+        answers UDP discovery.
     clock
         The display's clock; default a :class:`SimulatedClock` without a network
         generator, a :class:`ScaledClock` of ``speed`` with one.
-    noise
-        The meter's noise (:func:`drivers.sim.presets.parse_meter_noise`).
-    white_cd_m2
-        The display's full-field white, cd/m² (:func:`drivers.sim.display.with_white_luminance`;
-        ``None``: the preset's).
-    bit_depth
-        The panel's bit depth: code values are quantised to it (a 10-bit link's patches
-        reach an 8-bit panel rounded to 8 bits).
 
     Raises
     ------
@@ -259,29 +249,57 @@ def start_simulation(
         For an unknown meter, display preset or generator, a bad fault, address, noise or
         luminance.
     """
-    from drivers.sim.display import with_white_luminance
-    from drivers.sim.presets import parse_meter_noise
-
     _check_options(display, generator, connect, listen)
-    meter_noise = parse_meter_noise(noise)
-    preset = display if white_cd_m2 is None else with_white_luminance(display, white_cd_m2)
     if clock is None:
         clock = SimulatedClock() if generator is None else ScaledClock(speed)
-    sim_display = shared_display(
+    sim_display = served_display(
+        display, clock, pipeline_delay_s, response_time_s, white_cd_m2, bit_depth
+    )
+    colorimeter, in_process = _meter_and_generator(sim_display, seed, patch, window_percent, noise)
+    endpoint = _start_endpoint(
+        generator, sim_display, connect, listen, drop_after, resolution, discovery
+    )
+    server = _pty_server(meter, colorimeter, speed, faults, endpoint)
+    return ServedSimulation(server.start(), sim_display, colorimeter, in_process, endpoint)
+
+
+def served_display(
+    display: str,
+    clock: Clock,
+    pipeline_delay_s: float = 0.0,
+    response_time_s: float | None = None,
+    white_cd_m2: float | None = None,
+    bit_depth: int = 8,
+) -> Any:
+    """Return the :func:`shared_display` of preset ``display`` that a simulation serves.
+
+    Parameters
+    ----------
+    display
+        A key of :data:`drivers.sim.DISPLAY_PRESETS`.
+    clock
+        The display's clock.
+    pipeline_delay_s
+        Delay from a patch change to the panel starting to change, simulated s.
+    response_time_s
+        Panel response time constant, simulated s (``None``: the preset's).
+    white_cd_m2
+        The display's full-field white, cd/m² (:func:`drivers.sim.presets.with_white_luminance`;
+        ``None``: the preset's).
+    bit_depth
+        The panel's bit depth: code values are quantised to it (a 10-bit link's patches
+        reach an 8-bit panel rounded to 8 bits).
+    """
+    from drivers.sim.presets import with_white_luminance
+
+    preset = display if white_cd_m2 is None else with_white_luminance(display, white_cd_m2)
+    return shared_display(
         preset,
         bit_depth=bit_depth,
         clock=clock,
         pipeline_delay_s=pipeline_delay_s,
         response_time_s=response_time_s,
     )
-    colorimeter, in_process = _meter_and_generator(
-        sim_display, seed, patch, window_percent, meter_noise
-    )
-    endpoint = _start_endpoint(
-        generator, sim_display, connect, listen, drop_after, resolution, discovery
-    )
-    server = _pty_server(meter, colorimeter, speed, faults, endpoint)
-    return ServedSimulation(server.start(), sim_display, colorimeter, in_process, endpoint)
 
 
 def _check_options(
@@ -311,15 +329,19 @@ def _meter_and_generator(
     seed: int,
     patch: Sequence[float],
     window_percent: float,
-    noise: MeterNoise,
+    noise: str,
 ) -> tuple[SimulatedColorimeter, SimulatedPatternGenerator]:
     """Return the meter reading ``display`` and the in-process generator, ``patch`` settled."""
     from drivers.sim.colorimeter import SimulatedColorimeter
     from drivers.sim.generator import SimulatedPatternGenerator
+    from drivers.sim.presets import parse_meter_noise
 
     white_Y_cd_m2 = float(display.XYZ_cd_m2((1.0, 1.0, 1.0), through_video_lut=False)[1])
     colorimeter = SimulatedColorimeter(
-        display, seed=seed, clock=display.clock, **noise.colorimeter_kwargs(white_Y_cd_m2)
+        display,
+        seed=seed,
+        clock=display.clock,
+        **parse_meter_noise(noise).colorimeter_kwargs(white_Y_cd_m2),
     )
     in_process = SimulatedPatternGenerator(display)
     in_process.show(tuple(float(v) for v in patch), window_percent=window_percent)
