@@ -123,9 +123,9 @@ def run_calib_cases(
     ]
 
 
-def packages_imported_by(commands: Sequence[Sequence[str]], cwd: Path) -> set[str]:
+def modules_imported_by(commands: Sequence[Sequence[str]], cwd: Path) -> set[str]:
     """Run ``calib`` commands one after the other in a fresh interpreter (this checkout on
-    its path, no site customisation of ours); return the top-level packages it imported.
+    its path, no site customisation of ours); return every module it imported.
 
     Each command must succeed (an assertion otherwise, with its stderr)."""
     code = (
@@ -136,7 +136,7 @@ def packages_imported_by(commands: Sequence[Sequence[str]], cwd: Path) -> set[st
         "        main(argv)\n"
         "    except SystemExit as exc:\n"
         "        assert not exc.code, (argv, exc.code)\n"
-        "print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))\n"
+        "print(' '.join(sorted(sys.modules)))\n"
     )
     result = subprocess.run(
         [sys.executable, "-c", code],
@@ -151,6 +151,11 @@ def packages_imported_by(commands: Sequence[Sequence[str]], cwd: Path) -> set[st
     imported = set(result.stdout.strip().splitlines()[-1].split())
     assert {"calib", "numpy"} <= imported  # what every command imports: the list is real
     return imported
+
+
+def packages_imported_by(commands: Sequence[Sequence[str]], cwd: Path) -> set[str]:
+    """The top-level packages :func:`modules_imported_by` ``commands`` imports."""
+    return {name.split(".")[0] for name in modules_imported_by(commands, cwd)}
 
 
 def require_tool(name: str) -> str:

@@ -3,13 +3,11 @@ choice lists of ``--pattern`` and ``--display`` still come from their registries
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 from calib.commands import options
 from drivers.sim.presets import DISPLAY_PRESETS
-from tests.helpers import CALIB_TIMEOUT_S, ROOT, run_calib_in_process
+from tests.helpers import modules_imported_by, run_calib_in_process
 
 #: What ``calib calibrate`` needs and ``calib profile`` does not.
 MEASURING = ("calib.devices", "calib.calibrate", "calib.journal", "calib.sequence", "drivers.sim")
@@ -20,26 +18,9 @@ def test_calib_profile_imports_nothing_of_the_measuring(tmp_path: Path) -> None:
         "calibrate", "--no-calibration", "--settle", "0.05", "-o", "p.icc", cwd=tmp_path
     )
     assert made.returncode == 0, made.stderr
-    code = (
-        "import sys\n"
-        "from calib.cli import main\n"
-        "try:\n"
-        "    main(['profile', 'p.ti3', '--model', 'matrix-gog', '-o', 'q.icc'])\n"
-        "except SystemExit as exc:\n"
-        "    assert not exc.code, exc.code\n"
-        "print(' '.join(sorted(sys.modules)))\n"
+    modules = modules_imported_by(
+        [["profile", "p.ti3", "--model", "matrix-gog", "-o", "q.icc"]], tmp_path
     )
-    result = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=tmp_path,
-        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
-        capture_output=True,
-        text=True,
-        timeout=CALIB_TIMEOUT_S,
-        stdin=subprocess.DEVNULL,
-    )
-    assert result.returncode == 0, result.stderr
-    modules = set(result.stdout.split())
     assert {"calib.profiling", "calib.fit", "calib.commands.options"} <= modules
     assert not [m for m in modules if m.startswith(MEASURING)]
     assert (tmp_path / "q.icc").stat().st_size > 0
