@@ -39,7 +39,13 @@ def _fixed_plan_lines(specs: RunSpecs) -> tuple[list[str], int]:
         f"{len(spec.grey_levels) or spec.grey_steps}, space filling {spec.space_filling}) "
         f"and {verify} held out for verification"
     ]
-    if spec.grow_for_lut and fit < LUT_PLAN_FIT_PATCHES:
+    if spec.grow_for_lut and fit < MILD_LUT_PLAN_FIT_PATCHES and specs.calibration.active:
+        lines.append(
+            f"               if the channels do not add, the fit set grows to "
+            f"{MILD_LUT_PLAN_FIT_PATCHES} for the LUT model, measured through the curves "
+            f"(--patches N keeps it as planned)"
+        )
+    elif spec.grow_for_lut and fit < LUT_PLAN_FIT_PATCHES:
         lines.append(
             f"               if the channels do not add, the fit set grows to "
             f"{MILD_LUT_PLAN_FIT_PATCHES} (under 10 % off) or {LUT_PLAN_FIT_PATCHES} "

@@ -124,6 +124,9 @@ class PlanSpec:
     chart: str | None = None
     grow_for_lut: bool = False
     grey_levels: tuple[float, ...] = ()  # the grey ramp's levels, when not ``grey_steps``
+    #: The most fitting patches the plan grows to for the LUT model (None: as many as
+    #: :func:`lut_plan_fit_patches` gives for the display's mixing error).
+    lut_fit_patches: int | None = None
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -229,22 +232,26 @@ def grow_plan_for_lut(plan: Plan, mixing_error: float | None) -> Plan:
     :data:`calib.model.checks.ADDITIVITY_TOLERANCE`; None when the readings cannot tell
     yet), the fitting set grows to :func:`lut_plan_fit_patches`, continuing the same Sobol
     sequence, appended after the verification set (so the patches already planned keep
-    their sample ids). Otherwise the plan is returned as is.
+    their sample ids), at most to ``plan.spec.lut_fit_patches``. Otherwise the plan is
+    returned as is.
     """
     from calib.model.checks import ADDITIVITY_TOLERANCE
 
     spec = plan.spec
     fitting = int(plan.mask("fit").sum())
+    if mixing_error is None or mixing_error <= ADDITIVITY_TOLERANCE:
+        return plan
+    wanted = lut_plan_fit_patches(mixing_error)
+    if spec.lut_fit_patches is not None:
+        wanted = min(wanted, spec.lut_fit_patches)
     if (
         not spec.grow_for_lut
         or spec.chart is not None
-        or mixing_error is None
-        or mixing_error <= ADDITIVITY_TOLERANCE
-        or fitting >= lut_plan_fit_patches(mixing_error)
+        or fitting >= wanted
         or len(plan) > len(make_plan(spec))  # grown already
     ):
         return plan
-    extra = lut_plan_fit_patches(mixing_error) - fitting
+    extra = wanted - fitting
     more = make_patch_set("space-filling", spec.space_filling + extra, seed=spec.seed)
     RGB = np.vstack([plan.RGB, more[spec.space_filling :]])
     return Plan(spec, RGB, plan.roles + ("fit",) * extra)

@@ -158,10 +158,15 @@ class PlanChoice:
         return (self.accuracy is not None or self.time_budget_s is not None) and not self.chart
 
     def plan_spec(self, *, calibrating: bool = False) -> PlanSpec:
-        """Return the fixed plan's :class:`calib.patches.PlanSpec` (``calibrating``: its grey
-        ramp at the calibration's levels, so the last pass's greys serve as its greys)."""
+        """Return the fixed plan's :class:`calib.patches.PlanSpec`.
+
+        ``calibrating``: its grey ramp at the calibration's levels, so the last pass's greys
+        serve as its greys, and the LUT plan grown to at most
+        :data:`~calib.patches.MILD_LUT_PLAN_FIT_PATCHES` fitting patches, so that the whole
+        run (latency, calibration and profile) takes fewer readings than ``dispcal -ql``'s
+        calibration alone (``docs/calibration.md``)."""
         from calib.calibration.reuse import CALIBRATION_GREY_LEVELS
-        from calib.patches import PlanSpec
+        from calib.patches import MILD_LUT_PLAN_FIT_PATCHES, PlanSpec
 
         return PlanSpec(
             grey_steps=self.grey_steps,
@@ -172,6 +177,7 @@ class PlanChoice:
             seed=self.seed,
             chart=None if self.chart is None else str(self.chart),
             grey_levels=CALIBRATION_GREY_LEVELS if calibrating and self.chart is None else (),
+            lut_fit_patches=MILD_LUT_PLAN_FIT_PATCHES if calibrating else None,
         )
 
     def adaptive_spec(self) -> AdaptiveSpec:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import warnings
 from pathlib import Path
 
@@ -78,6 +79,24 @@ def test_a_grown_plan_resumes(tmp_path: Path) -> None:
     assert resumed.from_journal == stop_after
     assert int(resumed.plan.mask("fit").sum()) == LUT_PLAN_FIT_PATCHES
     assert resumed.measured == len(resumed.plan) - stop_after
+
+
+def test_a_calibrating_run_grows_the_lut_plan_to_the_mild_size_only() -> None:
+    from calib.specs import PlanChoice
+
+    profiling, calibrating = (PlanChoice().plan_spec(calibrating=c) for c in (False, True))
+    assert profiling.lut_fit_patches is None
+    assert calibrating.lut_fit_patches == MILD_LUT_PLAN_FIT_PATCHES
+    strong = 0.33  # a WOLED's mixing error: the profiling plan's LUT gets the full size
+    grown = {
+        name: int(grow_plan_for_lut(make_plan(spec), strong).mask("fit").sum())
+        for name, spec in (("profiling", profiling), ("calibrating", calibrating))
+    }
+    assert grown == {"profiling": LUT_PLAN_FIT_PATCHES, "calibrating": MILD_LUT_PLAN_FIT_PATCHES}
+    # a journal written before the cap resumes as it was planned
+    old = json.loads(calibrating.to_json())
+    del old["lut_fit_patches"]
+    assert PlanSpec.from_json(json.dumps(old)).lut_fit_patches is None
 
 
 def _journal_with_setup(tmp_path: Path, edit) -> Path:
