@@ -15,7 +15,12 @@ from pathlib import Path
 
 from calib.adaptive import start_set
 from calib.estimate import nominal_estimate_line
-from calib.patches import LUT_PLAN_FIT_PATCHES, MILD_LUT_PLAN_FIT_PATCHES, make_plan
+from calib.patches import (
+    CALIBRATING_LUT_PLAN_FIT_PATCHES,
+    LUT_PLAN_FIT_PATCHES,
+    MILD_LUT_PLAN_FIT_PATCHES,
+    make_plan,
+)
 from calib.progress import quiet
 from calib.specs import JournalSpec, RunSpecs
 
@@ -42,8 +47,9 @@ def _fixed_plan_lines(specs: RunSpecs) -> tuple[list[str], int]:
     if spec.grow_for_lut and fit < MILD_LUT_PLAN_FIT_PATCHES and specs.calibration.active:
         lines.append(
             f"               if the channels do not add, the fit set grows to "
-            f"{MILD_LUT_PLAN_FIT_PATCHES} for the LUT model, measured through the curves "
-            f"(--patches N keeps it as planned)"
+            f"{MILD_LUT_PLAN_FIT_PATCHES} (under 10 % off) or "
+            f"{CALIBRATING_LUT_PLAN_FIT_PATCHES} for the LUT model, measured through the "
+            f"curves (--patches N keeps it as planned)"
         )
     elif spec.grow_for_lut and fit < LUT_PLAN_FIT_PATCHES:
         lines.append(

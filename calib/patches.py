@@ -208,6 +208,14 @@ MILD_LUT_PLAN_FIT_PATCHES = 96
 STRONG_MIXING_ERROR = 0.10
 
 
+#: The most fitting patches a calibrating run's plan grows to for the LUT model: the fewest
+#: with :data:`calib.model.lut.LUT_FEW_PATCHES` (100) distinct ones, the plan's white and
+#: black being read twice each, so the LUT fit does not warn of too few patches. Fewer than
+#: :data:`LUT_PLAN_FIT_PATCHES` keeps the whole run under ``dispcal -ql``'s calibration
+#: alone on a WOLED (``docs/calibration.md``).
+CALIBRATING_LUT_PLAN_FIT_PATCHES = 102
+
+
 def lut_plan_fit_patches(mixing_error: float) -> int:
     """Return the fitting patches a grown plan has at a display's mixing error (0.05 = 5 %).
 

@@ -162,11 +162,11 @@ class PlanChoice:
 
         ``calibrating``: its grey ramp at the calibration's levels, so the last pass's greys
         serve as its greys, and the LUT plan grown to at most
-        :data:`~calib.patches.MILD_LUT_PLAN_FIT_PATCHES` fitting patches, so that the whole
+        :data:`~calib.patches.CALIBRATING_LUT_PLAN_FIT_PATCHES` fitting patches, so that the whole
         run (latency, calibration and profile) takes fewer readings than ``dispcal -ql``'s
         calibration alone (``docs/calibration.md``)."""
         from calib.calibration.reuse import CALIBRATION_GREY_LEVELS
-        from calib.patches import MILD_LUT_PLAN_FIT_PATCHES, PlanSpec
+        from calib.patches import CALIBRATING_LUT_PLAN_FIT_PATCHES, PlanSpec
 
         return PlanSpec(
             grey_steps=self.grey_steps,
@@ -177,7 +177,7 @@ class PlanChoice:
             seed=self.seed,
             chart=None if self.chart is None else str(self.chart),
             grey_levels=CALIBRATION_GREY_LEVELS if calibrating and self.chart is None else (),
-            lut_fit_patches=MILD_LUT_PLAN_FIT_PATCHES if calibrating else None,
+            lut_fit_patches=CALIBRATING_LUT_PLAN_FIT_PATCHES if calibrating else None,
         )
 
     def adaptive_spec(self) -> AdaptiveSpec:

@@ -12,6 +12,7 @@ import pytest
 from calib.calibrate import measure
 from calib.errors import CalibError
 from calib.patches import (
+    CALIBRATING_LUT_PLAN_FIT_PATCHES,
     LUT_PLAN_FIT_PATCHES,
     MILD_LUT_PLAN_FIT_PATCHES,
     PlanSpec,
@@ -81,18 +82,23 @@ def test_a_grown_plan_resumes(tmp_path: Path) -> None:
     assert resumed.measured == len(resumed.plan) - stop_after
 
 
-def test_a_calibrating_run_grows_the_lut_plan_to_the_mild_size_only() -> None:
+def test_a_calibrating_run_grows_the_lut_plan_less() -> None:
+    from calib.model.lut import LUT_FEW_PATCHES
     from calib.specs import PlanChoice
 
     profiling, calibrating = (PlanChoice().plan_spec(calibrating=c) for c in (False, True))
     assert profiling.lut_fit_patches is None
-    assert calibrating.lut_fit_patches == MILD_LUT_PLAN_FIT_PATCHES
-    strong = 0.33  # a WOLED's mixing error: the profiling plan's LUT gets the full size
-    grown = {
-        name: int(grow_plan_for_lut(make_plan(spec), strong).mask("fit").sum())
-        for name, spec in (("profiling", profiling), ("calibrating", calibrating))
-    }
-    assert grown == {"profiling": LUT_PLAN_FIT_PATCHES, "calibrating": MILD_LUT_PLAN_FIT_PATCHES}
+    assert calibrating.lut_fit_patches == CALIBRATING_LUT_PLAN_FIT_PATCHES
+    for mixing_error, full, capped in (
+        (0.33, LUT_PLAN_FIT_PATCHES, CALIBRATING_LUT_PLAN_FIT_PATCHES),  # a WOLED's
+        (0.05, MILD_LUT_PLAN_FIT_PATCHES, MILD_LUT_PLAN_FIT_PATCHES),  # mild crosstalk
+    ):
+        plans = [grow_plan_for_lut(make_plan(s), mixing_error) for s in (profiling, calibrating)]
+        assert [int(p.mask("fit").sum()) for p in plans] == [full, capped]
+    # the capped plan is still as many distinct colours as the LUT fit asks for
+    grown = grow_plan_for_lut(make_plan(calibrating), 0.33)
+    distinct = np.unique(grown.RGB[grown.mask("fit")], axis=0)
+    assert len(distinct) >= LUT_FEW_PATCHES > MILD_LUT_PLAN_FIT_PATCHES
     # a journal written before the cap resumes as it was planned
     old = json.loads(calibrating.to_json())
     del old["lut_fit_patches"]
