@@ -13,7 +13,6 @@ v2 and v4 profiles as LittleCMS evaluates them, and the largest fall of each wri
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
 import tempfile
 import warnings
@@ -29,9 +28,7 @@ import colprof_compare as bench  # noqa: E402
 import unseen_displays as unseen  # noqa: E402
 
 from calib.model import fit_display_model  # noqa: E402
-from calib.sequence import Runner  # noqa: E402
 from profiles import lcms  # noqa: E402
-from profiles.argyll import read_ti1  # noqa: E402
 from profiles.icc import ParametricCurve, read_profile  # noqa: E402
 
 MODELS = ("matrix-para", "matrix-para-shared", "lut-para")
@@ -60,22 +57,9 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     for name in args.displays.split(","):
         for size in (int(v) for v in args.sizes.split(",")):
-            chart = f"{name}-{size}"
-            subprocess.run(
-                ["targen", "-v0", "-d3", f"-f{size}", chart],
-                cwd=work,
-                stdin=subprocess.DEVNULL,
-                check=True,
-                timeout=120,
+            chart, RGB, XYZ, display = unseen.measured_chart(
+                name, unseen.DISPLAYS.get(name, name), size, work
             )
-            RGB = read_ti1(work / f"{chart}.ti1").RGB
-            display, meter, generator = unseen.simulate(
-                name, unseen.DISPLAYS.get(name, name), seed=size + 1
-            )
-            patches = Runner(generator, meter, display.clock).run(
-                RGB, [str(i + 1) for i in range(len(RGB))]
-            )
-            XYZ = np.array([p.reading.XYZ_cd_m2 for p in patches])
             truth = bench.truth_Lab(display, eval_RGB)
             for method in MODELS:
                 with warnings.catch_warnings():

@@ -239,8 +239,9 @@ def main() -> None:
     print(f"\n{time.perf_counter() - start:.0f} s", file=sys.stderr)
 
 
-def cell(name, preset, size, work, eval_RGB, timeout, tally):
-    """Measure one chart of one display; print its row of the table."""
+def measured_chart(name, preset, size, work):
+    """A ``targen -d3 -f size`` chart in ``work`` read on the simulated display (its meter
+    seeded by ``size``): the chart's name, RGB, XYZ cd/m² and the display."""
     chart = f"{name}-{size}"
     subprocess.run(
         ["targen", "-v0", "-d3", f"-f{size}", chart],
@@ -254,7 +255,12 @@ def cell(name, preset, size, work, eval_RGB, timeout, tally):
     patches = Runner(generator, meter, display.clock).run(
         RGB, [str(i + 1) for i in range(len(RGB))]
     )
-    XYZ = np.array([p.reading.XYZ_cd_m2 for p in patches])
+    return chart, RGB, np.array([p.reading.XYZ_cd_m2 for p in patches]), display
+
+
+def cell(name, preset, size, work, eval_RGB, timeout, tally):
+    """Measure one chart of one display; print its row of the table."""
+    chart, RGB, XYZ, display = measured_chart(name, preset, size, work)
     write_ti3(work / f"{chart}.ti3", RGB, XYZ, description=f"unseen {chart}")
     truth = bench.truth_Lab(display, eval_RGB)
     kinds = bench.COLPROF_TYPES
