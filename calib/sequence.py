@@ -16,11 +16,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from calib.errors import CalibError
-from calib.timing.settle import LuminanceGuess, SettleModel
+from calib.timing.settle import LUMA_WEIGHTS, LuminanceGuess, SettleModel, linearised
 from drivers.base import Clock, Colorimeter, PatternGenerator, Reading
 from drivers.colorimeters.errors import TooDarkError
 
-__all__ = ["BELOW_RANGE_MAX_LEVEL", "MeasuredPatch", "Runner", "UnchangingReadings"]
+__all__ = [
+    "BELOW_RANGE_MAX_LEVEL",
+    "BELOW_RANGE_WARNING",
+    "MeasuredPatch",
+    "Runner",
+    "UnchangingReadings",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -31,6 +37,11 @@ logger = logging.getLogger(__name__)
 BELOW_RANGE_MAX_LEVEL = 0.01
 #: The warning a reading taken as 0 cd/m² carries (:attr:`drivers.base.Reading.warnings`).
 BELOW_RANGE_WARNING = "below the meter's range: taken as 0 cd/m²"
+
+
+def _luma(RGB: NDArray[np.float64]) -> float:
+    """Rec. 709 luma of a patch's linearised code values, a share of white."""
+    return float(linearised(np.reshape(RGB, (1, 3)))[0] @ LUMA_WEIGHTS)
 
 
 @dataclass(frozen=True)
@@ -67,9 +78,7 @@ class UnchangingReadings:
 
     def check(self, sample_id: str, RGB: NDArray[np.float64], Y_cd_m2: float) -> None:
         """Raise :class:`CalibError` if this reading shows that the light stopped changing."""
-        from calib.timing.settle import LUMA_WEIGHTS, linearised
-
-        self._luma.append(float(linearised(np.reshape(RGB, (1, 3)))[0] @ LUMA_WEIGHTS))
+        self._luma.append(_luma(RGB))
         self._Y.append(float(Y_cd_m2))
         self._ids.append(sample_id)
         if len(self._Y) <= self.window:
@@ -169,9 +178,7 @@ class Runner:
         self, sample_id: str, RGB: NDArray[np.float64], error: TooDarkError
     ) -> Reading:
         """Return a 0 cd/m² reading for a dark patch the meter cannot read, or re-raise."""
-        from calib.timing.settle import LUMA_WEIGHTS, linearised
-
-        level = float(linearised(np.reshape(RGB, (1, 3)))[0] @ LUMA_WEIGHTS)
+        level = _luma(RGB)
         if level > BELOW_RANGE_MAX_LEVEL:
             raise error
         self.below_range.append(sample_id)
